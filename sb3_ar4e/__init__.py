@@ -1,15 +1,24 @@
 """sb3-ar4e: AR4E curiosity (Oh & Cavallaro) and the ICM baseline for Stable-Baselines3."""
 
+from sb3_ar4e.callback import AR4ECallback
+from sb3_ar4e.curiosity import LOSS_ROWS, AR4EModule, CuriosityModule, ICMModule
 from sb3_ar4e.networks import (
     ActionRepresentationModule,
     StateTransitionNetwork,
     UniverseHead,
     UniverseHeadExtractor,
 )
+from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "AR4ECallback",
+    "AR4EModule",
+    "AR4ERewardWrapper",
+    "CuriosityModule",
+    "ICMModule",
+    "LOSS_ROWS",
     "ActionRepresentationModule",
     "StateTransitionNetwork",
     "UniverseHead",

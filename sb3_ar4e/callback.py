@@ -1,0 +1,99 @@
+"""AR4ECallback: trains the curiosity module of an AR4ERewardWrapper at the end of every rollout."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+
+from sb3_ar4e.curiosity import CuriosityModule
+from sb3_ar4e.wrapper import AR4ERewardWrapper
+
+
+def find_reward_wrapper(venv: VecEnv | None) -> AR4ERewardWrapper:
+    """The AR4ERewardWrapper in a VecEnv chain (SB3 may have put VecTransposeImage or others over it).
+
+    :param venv: the outermost VecEnv, e.g. ``model.get_env()``
+    :return: the wrapper
+    """
+    env = venv
+    while isinstance(env, VecEnvWrapper):
+        if isinstance(env, AR4ERewardWrapper):
+            return env
+        env = env.venv
+    raise ValueError(
+        "AR4ECallback found no AR4ERewardWrapper in the model's env chain; "
+        "build the model on AR4ERewardWrapper(venv) (e.g. A2C('CnnPolicy', AR4ERewardWrapper(venv)))"
+    )
+
+
+class AR4ECallback(BaseCallback):
+    """Finds the :class:`~sb3_ar4e.AR4ERewardWrapper` in the model's env chain and trains its module on
+    the rollout's recorded transitions at each rollout end. Logs under ``curiosity/``: the module's loss
+    and its parts, inverse accuracy, and the rollout's mean intrinsic and extrinsic rewards.
+
+    :param n_epochs: passes over each rollout's transitions
+    :param batch_size: transitions per module update; None trains on the whole rollout in one step
+    :param save_path: write the module (weights, optimizer, reward statistics) there at the end of training
+    :param load_path: restore the module from there at the start of training, when the file exists
+    :param seed: seed of the minibatch shuffle
+    :param verbose: 1 prints where the module was saved and loaded
+    """
+
+    def __init__(
+        self,
+        n_epochs: int = 1,
+        batch_size: int | None = None,
+        save_path: str | os.PathLike | None = None,
+        load_path: str | os.PathLike | None = None,
+        seed: int | None = None,
+        verbose: int = 0,
+    ) -> None:
+        super().__init__(verbose)
+        if n_epochs < 1:
+            raise ValueError(f"n_epochs must be at least 1, got {n_epochs}")
+        if batch_size is not None and batch_size < 1:
+            raise ValueError(f"batch_size must be None or at least 1, got {batch_size}")
+        self.n_epochs, self.batch_size = n_epochs, batch_size
+        self.save_path, self.load_path = save_path, load_path
+        self.rng = np.random.default_rng(seed)
+        self.wrapper: AR4ERewardWrapper
+
+    @property
+    def module(self) -> CuriosityModule:
+        """The curiosity module being trained."""
+        return self.wrapper.module
+
+    def _init_callback(self) -> None:
+        self.wrapper = find_reward_wrapper(self.model.get_env())
+
+    def _on_training_start(self) -> None:
+        if self.load_path is not None and os.path.exists(self.load_path):
+            self.module.restore(self.load_path)
+            if self.verbose:
+                print(f"AR4ECallback: loaded the curiosity module from {self.load_path}")
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        transitions = self.wrapper.pop_transitions()
+        parts: dict[str, list[float]] = {}
+        for _ in range(self.n_epochs):
+            for batch in transitions.minibatches(self.batch_size, self.rng):
+                for name, value in self.module.train_step(*batch).items():
+                    parts.setdefault(name, []).append(value)
+        for name, values in parts.items():
+            self.logger.record(f"curiosity/{name}", float(np.mean(values)))
+        extrinsic, intrinsic = self.wrapper.pop_reward_means()
+        self.logger.record("curiosity/extrinsic_reward_mean", extrinsic)
+        self.logger.record("curiosity/intrinsic_reward_mean", intrinsic)
+        self.logger.record("curiosity/n_updates", self.module.n_updates)
+
+    def _on_training_end(self) -> None:
+        if self.save_path is not None:
+            self.module.save(self.save_path)
+            if self.verbose:
+                print(f"AR4ECallback: saved the curiosity module to {self.save_path}")

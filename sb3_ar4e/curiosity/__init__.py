@@ -1,0 +1,7 @@
+"""Curiosity modules: AR4E and the ICM baseline, behind one interface."""
+
+from sb3_ar4e.curiosity.ar4e import LOSS_ROWS, AR4EModule, parse_loss_row
+from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule
+from sb3_ar4e.curiosity.icm import ICMModule
+
+__all__ = ["LOSS_ROWS", "AR4EModule", "CuriosityLoss", "CuriosityModule", "ICMModule", "parse_loss_row"]

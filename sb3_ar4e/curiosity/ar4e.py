@@ -1,0 +1,175 @@
+"""AR4E (Oh & Cavallaro): a forward model fed by an Action Representation Module, trained with regression
+(L_F1) and triplet ranking (L_F2) losses, plus an inverse model (L_I)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+import torch.nn.functional as F
+from gymnasium import spaces
+
+from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule
+from sb3_ar4e.networks import StateTransitionNetwork, inverse_model
+
+#: Table III's rows: name -> (forward terms, inverse model on). "L_F" is L_F1 + gamma * L_F2.
+LOSS_ROWS: dict[str, tuple[tuple[str, ...], bool]] = {
+    "L_I": ((), True),
+    "L_F": (("L_F1", "L_F2"), False),
+    "L_F1+L_I": (("L_F1",), True),
+    "L_F2+L_I": (("L_F2",), True),
+    "L_F+L_I": (("L_F1", "L_F2"), True),
+}
+
+
+def parse_loss_row(losses: str) -> tuple[tuple[str, ...], bool]:
+    """The forward terms and inverse switch of a Table III row name (case and spaces ignored).
+
+    :param losses: one of ``LOSS_ROWS``, e.g. "L_F+L_I" (full AR4E) or "L_F1+L_I"
+    :return: (forward terms, whether the inverse model is trained)
+    """
+    key = {name.lower(): name for name in LOSS_ROWS}.get(losses.replace(" ", "").lower())
+    if key is None:
+        raise ValueError(f"Unknown loss row {losses!r}; valid rows (Table III): {', '.join(LOSS_ROWS)}")
+    return LOSS_ROWS[key]
+
+
+class AR4EModule(CuriosityModule):
+    """The AR4E curiosity module: phi_bar(s_t+1) = f(s_t, a_t) (eq. 2), phi(s) = f(s, no action) (eq. 4).
+
+    Module loss: beta * L_F + (1 - beta) * L_I (eq. 8), L_F = L_F1 + gamma * L_F2; reward eq. 6.
+
+    :param observation_space: image observations as the VecEnv gives them
+    :param action_space: ``Discrete(n)``
+    :param noop_action: index of the env's "no action" (MyWayHome: 3); None adds an extra one-hot code
+    :param beta: weight of the forward loss against the inverse loss (paper: 0.4)
+    :param gamma: weight of the triplet loss L_F2 in L_F (paper: 1.0)
+    :param eta: intrinsic reward scale (paper: 10; 1 when fine-tuning a pre-trained model)
+    :param margin: triplet margin m (paper: 3e-5)
+    :param learning_rate: Adam's learning rate (paper: 1e-4)
+    :param losses: the Table III row to train with (default "L_F+L_I", the full AR4E)
+    :param feature_dim: size of FC1/FC2 and of the feature phi (paper: 256)
+    :param feature_reduction: "sum" (the paper's squared L2 norm, default) or "mean" over the 256 dims
+    :param reward_clip: clip rewards to [0, reward_clip]; None (default) leaves them as eq. 6 gives them
+    :param normalize_reward: divide rewards by their running std (default False: the paper does not)
+    :param max_grad_norm: gradient-norm clip of the module's update (40, A3C's value); None does not clip
+    :param detach_target: stop gradients through phi(s_t+1) in L_F1/L_F2 (default False: eq. 8 trains
+        prediction and target jointly, as ICM's reference does)
+    :param device: torch device
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        noop_action: int | None = None,
+        beta: float = 0.4,
+        gamma: float = 1.0,
+        eta: float = 10.0,
+        margin: float = 3e-5,
+        learning_rate: float = 1e-4,
+        losses: str = "L_F+L_I",
+        feature_dim: int = 256,
+        feature_reduction: str = "sum",
+        reward_clip: float | None = None,
+        normalize_reward: bool = False,
+        max_grad_norm: float | None = 40.0,
+        detach_target: bool = False,
+        device: th.device | str = "auto",
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            eta,
+            learning_rate,
+            feature_reduction,
+            reward_clip,
+            normalize_reward,
+            max_grad_norm,
+            detach_target,
+            device,
+        )
+        if noop_action is not None and not 0 <= noop_action < self.n_actions:
+            raise ValueError(f"noop_action must be an action index in [0, {self.n_actions}) or None, got {noop_action}")
+        self.forward_terms, self.use_inverse = parse_loss_row(losses)
+        if "L_F2" in self.forward_terms and self.n_actions < 2:
+            raise ValueError("The triplet loss L_F2 needs at least two actions to draw a different one from")
+        self.noop_action, self.beta, self.gamma, self.margin = noop_action, beta, gamma, margin
+        self.losses, self.feature_dim = losses, feature_dim
+        # The "no action" code: the env's own no-op, or one extra one-hot slot after the env's actions.
+        self.noop_code = noop_action if noop_action is not None else self.n_actions
+        n_codes = self.n_actions if noop_action is not None else self.n_actions + 1
+        layout = self.layout
+        self.forward_model = StateTransitionNetwork(layout.channels, layout.height, layout.width, n_codes, feature_dim)
+        self.inverse_model = inverse_model(feature_dim, self.n_actions)
+        self._setup_optimizer()
+
+    @property
+    def config(self) -> dict[str, Any]:
+        names = ("noop_action", "beta", "gamma", "eta", "margin", "learning_rate", "losses", "feature_dim")
+        names += ("feature_reduction", "reward_clip", "normalize_reward", "max_grad_norm", "detach_target")
+        return {name: getattr(self, name) for name in names}
+
+    def features(self, images: th.Tensor) -> th.Tensor:
+        """phi(s) = f(s, no action) (eq. 4).
+
+        :param images: network input, float (B, C, H, W)
+        :return: shape (B, feature_dim)
+        """
+        codes = th.full((len(images),), self.noop_code, dtype=th.long, device=images.device)
+        return self.forward_model(images, codes)
+
+    def _forward_passes(
+        self,
+        images: th.Tensor,
+        actions: th.Tensor,
+        next_images: th.Tensor,
+        with_negative: bool,
+        with_current: bool,
+    ) -> dict[str, th.Tensor]:
+        """f on every (state, code) pair a batch needs, in one batched pass of the fused head.
+
+        The trunk (Conv1-2) runs once per state and the ARM once per code; only the head runs per pair.
+        """
+        batch = len(actions)
+        noop = th.full_like(actions, self.noop_code)
+        trunk_now, trunk_next = self.forward_model.trunk(th.cat([images, next_images])).split(batch)
+        pairs = {"prediction": (trunk_now, actions), "next_features": (trunk_next, noop)}
+        if with_negative:
+            # a~ != a_t, uniform over the other actions: shift a_t by 1..n-1 modulo n.
+            shift = th.randint(1, self.n_actions, (batch,), device=actions.device)
+            pairs["negative_prediction"] = (trunk_now, (actions + shift) % self.n_actions)
+        if with_current:
+            pairs["features"] = (trunk_now, noop)
+        arm = self.forward_model.arm.responses()
+        trunk = th.cat([t for t, _ in pairs.values()])
+        codes = th.cat([c for _, c in pairs.values()])
+        outputs = self.forward_model.predict(trunk, arm[codes]).split(batch)
+        return dict(zip(pairs, outputs, strict=True))
+
+    def prediction_error(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> th.Tensor:
+        out = self._forward_passes(images, actions, next_images, with_negative=False, with_current=False)
+        return self.reduce_features((out["prediction"] - out["next_features"]) ** 2)
+
+    def compute_loss(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> CuriosityLoss:
+        out = self._forward_passes(images, actions, next_images, "L_F2" in self.forward_terms, self.use_inverse)
+        target = out["next_features"].detach() if self.detach_target else out["next_features"]
+        positive = self.reduce_features((out["prediction"] - target) ** 2)
+        regression = positive.mean()
+        zero = regression.new_zeros(())
+        triplet = zero
+        if "negative_prediction" in out:
+            negative = self.reduce_features((out["prediction"] - out["negative_prediction"]) ** 2)
+            triplet = F.relu(self.margin + positive - negative).mean()
+        forward = zero
+        if "L_F1" in self.forward_terms:
+            forward = forward + regression
+        if "L_F2" in self.forward_terms:
+            forward = forward + self.gamma * triplet
+        inverse, accuracy = zero, zero
+        if self.use_inverse:
+            logits = self.inverse_model(th.cat([out["features"], out["next_features"]], dim=1))
+            inverse = F.cross_entropy(logits, actions)
+            accuracy = (logits.argmax(dim=1) == actions).float().mean()
+        total = self.beta * forward + (1.0 - self.beta) * inverse
+        return CuriosityLoss(total, regression.detach(), triplet.detach(), inverse.detach(), accuracy)

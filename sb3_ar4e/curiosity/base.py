@@ -1,0 +1,315 @@
+"""The interface every curiosity module shares: intrinsic rewards from batched numpy transitions, a loss
+with its parts, one Adam training pass, state save/load and parameter counts."""
+
+from __future__ import annotations
+
+import copy
+import os
+import tempfile
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.running_mean_std import RunningMeanStd
+from stable_baselines3.common.utils import get_device
+from torch import nn
+
+from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
+from sb3_ar4e.networks import count_parameters
+
+FEATURE_REDUCTIONS = ("sum", "mean")
+
+
+@dataclass
+class CuriosityLoss:
+    """A module's loss on a batch, with its parts (all scalar tensors).
+
+    :param total: the loss that is minimised (eq. 8 for AR4E)
+    :param forward_regression: L_F1, the mean squared feature distance of the prediction (eq. 3)
+    :param forward_triplet: L_F2, the triplet ranking loss (eq. 5); zero for ICM
+    :param inverse: L_I, the inverse model's cross-entropy
+    :param inverse_accuracy: fraction of actions the inverse model classifies right
+    """
+
+    total: th.Tensor
+    forward_regression: th.Tensor
+    forward_triplet: th.Tensor
+    inverse: th.Tensor
+    inverse_accuracy: th.Tensor
+
+    def as_floats(self) -> dict[str, float]:
+        """:return: every part as a python float, keyed by name"""
+        return {name: float(value.detach()) for name, value in vars(self).items()}
+
+
+class CuriosityModule(nn.Module, ABC):
+    """Base class of :class:`~sb3_ar4e.AR4EModule` and :class:`~sb3_ar4e.ICMModule`.
+
+    Subclasses build their networks, then call :meth:`_setup_optimizer`, and implement
+    :meth:`prediction_error` and :meth:`compute_loss`.
+
+    :param observation_space: image observations as the VecEnv gives them
+    :param action_space: a ``Discrete(n)`` action space
+    :param eta: reward scale (eq. 6)
+    :param learning_rate: Adam's learning rate
+    :param feature_reduction: "sum" (the paper's squared L2 norm) or "mean" over feature dimensions
+    :param reward_clip: clip intrinsic rewards to [0, reward_clip]; None leaves them unclipped
+    :param normalize_reward: divide intrinsic rewards by a running standard deviation of them
+    :param max_grad_norm: clip the module's gradient norm at this value; None does not clip
+    :param detach_target: stop the gradient through phi(s_t+1) in the forward losses
+    :param device: torch device, "auto" picks CUDA when available
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        eta: float,
+        learning_rate: float,
+        feature_reduction: str,
+        reward_clip: float | None,
+        normalize_reward: bool,
+        max_grad_norm: float | None,
+        detach_target: bool,
+        device: th.device | str,
+    ) -> None:
+        super().__init__()
+        if feature_reduction not in FEATURE_REDUCTIONS:
+            raise ValueError(f"feature_reduction must be one of {FEATURE_REDUCTIONS}, got {feature_reduction!r}")
+        self.layout = ImageLayout.from_space(observation_space)
+        self.n_actions = discrete_actions(action_space)
+        self.observation_space = observation_space
+        self.action_space = action_space
+        self.eta = eta
+        self.learning_rate = learning_rate
+        self.feature_reduction = feature_reduction
+        self.reward_clip = reward_clip
+        self.normalize_reward = normalize_reward
+        self.max_grad_norm = max_grad_norm
+        self.detach_target = detach_target
+        self.device = get_device(device)
+        self.reward_rms = RunningMeanStd(shape=())
+        self.n_updates = 0
+        self.optimizer: th.optim.Optimizer
+
+    def _setup_optimizer(self) -> None:
+        self.to(self.device)
+        self.optimizer = th.optim.Adam(self.parameters(), lr=self.learning_rate)
+
+    @property
+    @abstractmethod
+    def config(self) -> dict[str, Any]:
+        """The constructor arguments besides the spaces, enough to rebuild the module."""
+
+    @abstractmethod
+    def prediction_error(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> th.Tensor:
+        """Per-transition squared distance between predicted and actual next features.
+
+        :param images: network input of s_t, float (B, C, H, W)
+        :param actions: int64 actions a_t, shape (B,)
+        :param next_images: network input of s_t+1
+        :return: shape (B,)
+        """
+
+    @abstractmethod
+    def compute_loss(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> CuriosityLoss:
+        """The module's loss on a batch, with gradients.
+
+        :param images: network input of s_t
+        :param actions: int64 actions a_t, shape (B,)
+        :param next_images: network input of s_t+1
+        :return: the loss and its parts
+        """
+
+    def reduce_features(self, squared: th.Tensor) -> th.Tensor:
+        """Sum or mean of squared differences over the feature dimension.
+
+        :param squared: shape (B, feature_dim)
+        :return: shape (B,)
+        """
+        return squared.sum(dim=1) if self.feature_reduction == "sum" else squared.mean(dim=1)
+
+    def as_tensors(
+        self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """Batched VecEnv arrays as network inputs on the module's device.
+
+        :param observations: s_t, shape (B, *observation_shape)
+        :param actions: a_t, shape (B,) or (B, 1)
+        :param next_observations: s_t+1, shape (B, *observation_shape)
+        :return: images, int64 actions, next images
+        """
+        action_tensor = th.as_tensor(np.asarray(actions), device=self.device).long().reshape(-1)
+        if action_tensor.numel() and (action_tensor.min() < 0 or action_tensor.max() >= self.n_actions):
+            raise ValueError(f"actions must lie in [0, {self.n_actions}), got {np.asarray(actions).ravel()[:8]}...")
+        images = self.layout.to_tensor(observations, self.device)
+        next_images = self.layout.to_tensor(next_observations, self.device)
+        return images, action_tensor, next_images
+
+    def intrinsic_reward(
+        self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray
+    ) -> np.ndarray:
+        """r_i = eta * ||phi_bar(s_t+1) - phi(s_t+1)||^2 (eq. 6) for a batch of transitions.
+
+        :param observations: s_t, shape (B, *observation_shape), as the VecEnv gives them
+        :param actions: a_t, shape (B,)
+        :param next_observations: s_t+1 (the terminal observation where an episode ended)
+        :return: float32 array of shape (B,)
+        """
+        with th.inference_mode():
+            error = self.prediction_error(*self.as_tensors(observations, actions, next_observations))
+        reward = self.eta * error.float().cpu().numpy()
+        return self.postprocess_reward(reward)
+
+    def postprocess_reward(self, reward: np.ndarray) -> np.ndarray:
+        """Optional normalisation by a running std, then optional clipping.
+
+        :param reward: eta-scaled rewards, shape (B,)
+        :return: float32 rewards, shape (B,)
+        """
+        if self.normalize_reward:
+            self.reward_rms.update(reward.astype(np.float64))
+            reward = reward / np.sqrt(self.reward_rms.var + 1e-8)
+        if self.reward_clip is not None:
+            reward = np.clip(reward, 0.0, self.reward_clip)
+        return reward.astype(np.float32)
+
+    def loss(self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray) -> dict[str, float]:
+        """The loss and its parts on a batch, without training.
+
+        :param observations: s_t, shape (B, *observation_shape)
+        :param actions: a_t, shape (B,)
+        :param next_observations: s_t+1
+        :return: ``total``, ``forward_regression`` (L_F1), ``forward_triplet`` (L_F2), ``inverse`` (L_I),
+            ``inverse_accuracy``
+        """
+        with th.no_grad():
+            return self.compute_loss(*self.as_tensors(observations, actions, next_observations)).as_floats()
+
+    def train_step(
+        self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray
+    ) -> dict[str, float]:
+        """One Adam step on a batch of transitions.
+
+        A non-finite loss or gradient raises ``FloatingPointError`` before the step, so the weights stay as
+        they were before the bad batch.
+
+        :param observations: s_t, shape (B, *observation_shape)
+        :param actions: a_t, shape (B,)
+        :param next_observations: s_t+1
+        :return: the loss parts before the step, as in :meth:`loss`
+        """
+        self.train()
+        loss = self.compute_loss(*self.as_tensors(observations, actions, next_observations))
+        self.optimizer.zero_grad(set_to_none=True)
+        if th.isfinite(loss.total):
+            loss.total.backward()
+            grad_norm = nn.utils.clip_grad_norm_(self.parameters(), self.max_grad_norm or float("inf"))
+        if not th.isfinite(loss.total) or not th.isfinite(grad_norm):
+            self.optimizer.zero_grad(set_to_none=True)
+            parts = ", ".join(f"{k}={v:.4g}" for k, v in loss.as_floats().items())
+            raise FloatingPointError(
+                f"{type(self).__name__}: non-finite loss or gradient at update {self.n_updates} on a batch of "
+                f"{len(actions)} transitions ({parts}); the step was skipped and the weights are unchanged"
+            )
+        self.optimizer.step()
+        self.n_updates += 1
+        return loss.as_floats()
+
+    def parameter_counts(self) -> dict[str, int]:
+        """Trainable parameters of each child network and in total.
+
+        :return: ``{child name: count, ..., "total": count}``
+        """
+        counts = {name: count_parameters(child) for name, child in self.named_children()}
+        counts["total"] = count_parameters(self)
+        return counts
+
+    def get_state(self) -> dict[str, Any]:
+        """Everything needed to resume: class, config, spaces, weights, optimizer and reward statistics.
+
+        :return: a dict that ``torch.save`` can write
+        """
+        return {
+            "class": type(self).__name__,
+            "config": self.config,
+            "observation_space": self.observation_space,
+            "action_space": self.action_space,
+            "weights": copy.deepcopy(self.state_dict()),
+            "optimizer": copy.deepcopy(self.optimizer.state_dict()),
+            "reward_rms": (self.reward_rms.mean, self.reward_rms.var, self.reward_rms.count),
+            "n_updates": self.n_updates,
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`get_state` returned; the state must come from the same class and spaces.
+
+        :param state: a dict from :meth:`get_state`
+        """
+        if state.get("class") != type(self).__name__:
+            raise ValueError(f"State of a {state.get('class')} cannot be loaded into a {type(self).__name__}")
+        self.load_state_dict(state["weights"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.reward_rms.mean, self.reward_rms.var, self.reward_rms.count = state["reward_rms"]
+        self.n_updates = state["n_updates"]
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write :meth:`get_state` to ``path`` atomically (a temporary file, then a rename).
+
+        :param path: destination file
+        """
+        path = os.fspath(path)
+        directory = os.path.dirname(os.path.abspath(path))
+        os.makedirs(directory, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".curiosity-", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as file:
+                th.save(self.get_state(), file)
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+            raise
+
+    def restore(self, path: str | os.PathLike) -> None:
+        """Load weights, optimizer and reward statistics saved by :meth:`save` into this module.
+
+        :param path: a file written by :meth:`save` from a module of the same class and spaces
+        """
+        self.set_state(_read_state(path))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, device: th.device | str = "auto") -> CuriosityModule:
+        """Rebuild a saved module (weights, optimizer and reward statistics included).
+
+        :param path: a file written by :meth:`save`
+        :param device: where to put the module
+        :return: the module, an instance of the class that saved it
+        """
+        state = _read_state(path)
+        module_class = _module_classes().get(state.get("class", ""))
+        if module_class is None or not issubclass(module_class, cls):
+            raise ValueError(f"{path} holds a {state.get('class')!r}, not a {cls.__name__}")
+        module = module_class(state["observation_space"], state["action_space"], device=device, **state["config"])
+        module.set_state(state)
+        return module
+
+
+def _read_state(path: str | os.PathLike) -> dict[str, Any]:
+    try:
+        return th.load(os.fspath(path), map_location="cpu", weights_only=False)
+    except (OSError, RuntimeError, EOFError) as error:
+        raise ValueError(f"Cannot read a curiosity module from {path}: {error}") from error
+
+
+def _module_classes() -> dict[str, type[CuriosityModule]]:
+    classes: dict[str, type[CuriosityModule]] = {}
+    stack = [CuriosityModule]
+    while stack:
+        for sub in stack.pop().__subclasses__():
+            classes[sub.__name__] = sub
+            stack.append(sub)
+    return classes

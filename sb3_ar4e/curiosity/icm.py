@@ -1,0 +1,97 @@
+"""ICM (Pathak et al. 2017), the paper's baseline, with the reference implementation's values."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+import torch.nn.functional as F
+from gymnasium import spaces
+from torch import nn
+
+from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule
+from sb3_ar4e.networks import UniverseHead, inverse_model
+
+
+class ICMModule(CuriosityModule):
+    """Intrinsic Curiosity Module: a universe-head encoder phi, a forward model
+    concat(phi(s_t), one-hot a_t) -> FC 256 ReLU -> FC phi_dim, and an inverse model.
+
+    Forward loss per transition: 0.5 * sum of squared errors over phi's dims (the reference's
+    0.5 * mean * 288). Reward: eta * forward loss. Module loss: loss_scale * ((1 - beta) * L_I + beta * L_F).
+
+    :param observation_space: image observations as the VecEnv gives them
+    :param action_space: ``Discrete(n)``
+    :param beta: forward-loss weight (reference: 0.2)
+    :param eta: reward scale (reference: 0.01)
+    :param loss_scale: factor on the whole loss (reference: 10)
+    :param learning_rate: Adam's learning rate (reference: 1e-4)
+    :param feature_reduction: "sum" (reference, with its 0.5 factor) or "mean" over phi's dims
+    :param reward_clip: clip rewards to [0, reward_clip] (default 1.0: the reference clips the total reward
+        to [-1, 1], which on MyWayHome's tiny living reward amounts to clipping the bonus at 1)
+    :param normalize_reward: divide rewards by their running std (default False)
+    :param max_grad_norm: gradient-norm clip (reference: 40); None does not clip
+    :param detach_target: stop gradients through phi(s_t+1) in the forward loss (reference: False)
+    :param device: torch device
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        beta: float = 0.2,
+        eta: float = 0.01,
+        loss_scale: float = 10.0,
+        learning_rate: float = 1e-4,
+        feature_reduction: str = "sum",
+        reward_clip: float | None = 1.0,
+        normalize_reward: bool = False,
+        max_grad_norm: float | None = 40.0,
+        detach_target: bool = False,
+        device: th.device | str = "auto",
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            eta,
+            learning_rate,
+            feature_reduction,
+            reward_clip,
+            normalize_reward,
+            max_grad_norm,
+            detach_target,
+            device,
+        )
+        self.beta, self.loss_scale = beta, loss_scale
+        layout = self.layout
+        self.encoder = UniverseHead(layout.channels, layout.height, layout.width)
+        phi_dim = self.encoder.output_dim
+        self.forward_model = nn.Sequential(nn.Linear(phi_dim + self.n_actions, 256), nn.ReLU(), nn.Linear(256, phi_dim))
+        self.inverse_model = inverse_model(phi_dim, self.n_actions, activation=nn.ReLU)
+        self._setup_optimizer()
+
+    @property
+    def config(self) -> dict[str, Any]:
+        names = ("beta", "eta", "loss_scale", "learning_rate", "feature_reduction", "reward_clip")
+        names += ("normalize_reward", "max_grad_norm", "detach_target")
+        return {name: getattr(self, name) for name in names}
+
+    def _forward_error(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> tuple[th.Tensor, ...]:
+        phi, phi_next = self.encoder(th.cat([images, next_images])).split(len(actions))
+        one_hot = F.one_hot(actions, self.n_actions).float()
+        prediction = self.forward_model(th.cat([phi, one_hot], dim=1))
+        target = phi_next.detach() if self.detach_target else phi_next
+        error = 0.5 * self.reduce_features((prediction - target) ** 2)
+        return error, phi, phi_next
+
+    def prediction_error(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> th.Tensor:
+        return self._forward_error(images, actions, next_images)[0]
+
+    def compute_loss(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> CuriosityLoss:
+        error, phi, phi_next = self._forward_error(images, actions, next_images)
+        forward = error.mean()
+        logits = self.inverse_model(th.cat([phi, phi_next], dim=1))
+        inverse = F.cross_entropy(logits, actions)
+        accuracy = (logits.argmax(dim=1) == actions).float().mean()
+        total = self.loss_scale * ((1.0 - self.beta) * inverse + self.beta * forward)
+        return CuriosityLoss(total, forward.detach(), forward.new_zeros(()), inverse.detach(), accuracy)

@@ -1,0 +1,136 @@
+"""AR4ERewardWrapper: adds a curiosity module's intrinsic reward to every transition of a VecEnv."""
+
+from __future__ import annotations
+
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
+
+from sb3_ar4e.curiosity import AR4EModule, CuriosityModule
+from sb3_ar4e.curiosity.spaces import spaces_match
+from sb3_ar4e.transitions import TransitionRecorder, Transitions
+
+
+class AR4ERewardWrapper(VecEnvWrapper):
+    """Computes r_i for the whole batch at each step, in one forward pass, and adds it to the reward before
+    SB3 stores it, so it enters GAE. It records the transitions for :class:`~sb3_ar4e.AR4ECallback`.
+
+    Across an episode end the transition's next observation is ``infos[i]["terminal_observation"]``, the
+    true last frame, never the first frame of the next episode. Each info gets ``extrinsic_reward`` and
+    ``intrinsic_reward``; at an episode end also ``intrinsic_return``, the episode's sum of r_i.
+
+    Wrap a VecMonitor (or Monitor-wrapped envs) *inside* this wrapper to log episode returns of extrinsic
+    reward only; a VecMonitor outside logs the total.
+
+    :param venv: a VecEnv with image observations and ``Discrete`` actions
+    :param module: the curiosity module; default an :class:`~sb3_ar4e.AR4EModule` built from the env's
+        spaces, with the env's ``noop_action`` attribute when it has one
+    :param intrinsic_only: give the agent r_i only, no extrinsic reward (self-supervised pre-training)
+    :param record_transitions: keep the transitions for the callback to train the module on
+    :param max_recorded_steps: keep at most this many recent steps when nothing pops them
+    """
+
+    def __init__(
+        self,
+        venv: VecEnv,
+        module: CuriosityModule | None = None,
+        intrinsic_only: bool = False,
+        record_transitions: bool = True,
+        max_recorded_steps: int = 10_000,
+    ) -> None:
+        super().__init__(venv)
+        if module is None:
+            module = AR4EModule(venv.observation_space, venv.action_space, noop_action=_noop_action(venv))
+        elif not (
+            spaces_match(module.observation_space, venv.observation_space)
+            and spaces_match(module.action_space, venv.action_space)
+        ):
+            raise ValueError(
+                f"The {type(module).__name__} was built for observations {module.observation_space} and actions "
+                f"{module.action_space}, but the VecEnv has {venv.observation_space} and {venv.action_space}"
+            )
+        self.module = module
+        self.intrinsic_only = intrinsic_only
+        self.record_transitions = record_transitions
+        self.recorder = TransitionRecorder(max_recorded_steps)
+        self._observations: np.ndarray | None = None
+        self._actions: np.ndarray | None = None
+        self._episode_intrinsic = np.zeros(self.num_envs, dtype=np.float64)
+        self._reward_sums = np.zeros(2, dtype=np.float64)  # extrinsic, intrinsic since the last pop
+        self._reward_count = 0
+
+    def reset(self) -> VecEnvObs:
+        observations = self.venv.reset()
+        self._observations = observations
+        self._episode_intrinsic[:] = 0.0
+        if self.record_transitions:
+            self.recorder.start(observations)
+        return observations
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+        self.venv.step_async(actions)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._observations is None:
+            raise RuntimeError("AR4ERewardWrapper.step() before reset(): reset the VecEnv first")
+        observations, extrinsic, dones, infos = self.venv.step_wait()
+        terminal_observations = {int(i): _terminal_observation(infos[i], i) for i in np.flatnonzero(dones)}
+        next_observations = observations
+        if terminal_observations:
+            next_observations = observations.copy()
+            for i, frame in terminal_observations.items():
+                next_observations[i] = frame
+        intrinsic = self.module.intrinsic_reward(self._observations, self._actions, next_observations)
+        if self.record_transitions:
+            self.recorder.add(self._actions, observations, terminal_observations)
+        self._observations = observations
+
+        extrinsic = np.asarray(extrinsic, dtype=np.float32)
+        self._reward_sums += (extrinsic.sum(), intrinsic.sum())
+        self._reward_count += len(extrinsic)
+        self._episode_intrinsic += intrinsic
+        for i, info in enumerate(infos):
+            info["extrinsic_reward"] = float(extrinsic[i])
+            info["intrinsic_reward"] = float(intrinsic[i])
+            if dones[i]:
+                info["intrinsic_return"] = float(self._episode_intrinsic[i])
+                self._episode_intrinsic[i] = 0.0
+        rewards = intrinsic if self.intrinsic_only else extrinsic + intrinsic
+        return observations, rewards, dones, infos
+
+    def pop_transitions(self) -> Transitions:
+        """The transitions recorded since the last call (the callback trains the module on them).
+
+        :return: the transitions, time-major
+        """
+        if not self.record_transitions:
+            raise RuntimeError("This AR4ERewardWrapper was made with record_transitions=False")
+        return self.recorder.pop()
+
+    def pop_reward_means(self) -> tuple[float, float]:
+        """Mean extrinsic and intrinsic reward per transition since the last call.
+
+        :return: (extrinsic mean, intrinsic mean); NaN when no step was taken
+        """
+        extrinsic, intrinsic = self._reward_sums / self._reward_count if self._reward_count else (np.nan, np.nan)
+        self._reward_sums[:] = 0.0
+        self._reward_count = 0
+        return float(extrinsic), float(intrinsic)
+
+
+def _noop_action(venv: VecEnv) -> int | None:
+    """The env's ``noop_action`` attribute when it has one (MyWayHome: 3), else None."""
+    try:
+        return venv.get_attr("noop_action", indices=[0])[0]
+    except AttributeError:
+        return None
+
+
+def _terminal_observation(info: dict, env_index: int) -> np.ndarray:
+    if "terminal_observation" not in info:
+        raise KeyError(
+            f"Env {env_index} ended an episode without info['terminal_observation']; AR4ERewardWrapper needs the "
+            "true last frame of every episode, which SB3's DummyVecEnv and SubprocVecEnv provide"
+        )
+    return info["terminal_observation"]
