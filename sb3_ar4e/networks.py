@@ -53,9 +53,7 @@ class UniverseHead(nn.Module):
         self.convs = nn.Sequential(
             *(_conv(c_in, c_out) for c_in, c_out in zip(channels[:-1], channels[1:], strict=True))
         )
-        self.output_dim = (
-            UNIVERSE_FILTERS * conv_output_size(height, n_layers) * conv_output_size(width, n_layers)
-        )
+        self.output_dim = UNIVERSE_FILTERS * conv_output_size(height, n_layers) * conv_output_size(width, n_layers)
 
     def forward(self, images: th.Tensor) -> th.Tensor:
         return self.convs(images).flatten(start_dim=1)
@@ -134,13 +132,9 @@ class StateTransitionNetwork(nn.Module):
     :param feature_dim: size of FC1 and FC2 (256 in the paper)
     """
 
-    def __init__(
-        self, in_channels: int, height: int, width: int, n_codes: int, feature_dim: int = 256
-    ) -> None:
+    def __init__(self, in_channels: int, height: int, width: int, n_codes: int, feature_dim: int = 256) -> None:
         super().__init__()
-        self.trunk = nn.Sequential(
-            _conv(in_channels, UNIVERSE_FILTERS), _conv(UNIVERSE_FILTERS, UNIVERSE_FILTERS)
-        )
+        self.trunk = nn.Sequential(_conv(in_channels, UNIVERSE_FILTERS), _conv(UNIVERSE_FILTERS, UNIVERSE_FILTERS))
         self.arm = ActionRepresentationModule(n_codes, height, width)
         fused = UNIVERSE_FILTERS + ARM_CHANNELS
         flat = UNIVERSE_FILTERS * conv_output_size(height, 4) * conv_output_size(width, 4)
@@ -182,9 +176,7 @@ def inverse_model(
     :param activation: ELU for AR4E (Table I), ReLU for ICM
     :return: the network, taking the concatenated features
     """
-    return nn.Sequential(
-        nn.Linear(2 * feature_dim, hidden_dim), activation(), nn.Linear(hidden_dim, n_actions)
-    )
+    return nn.Sequential(nn.Linear(2 * feature_dim, hidden_dim), activation(), nn.Linear(hidden_dim, n_actions))
 
 
 def count_parameters(module: nn.Module) -> int:
