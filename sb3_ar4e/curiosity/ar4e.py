@@ -119,6 +119,15 @@ class AR4EModule(CuriosityModule):
         codes = th.full((len(images),), self.noop_code, dtype=th.long, device=images.device)
         return self.forward_model(images, codes)
 
+    def negative_actions(self, actions: th.Tensor) -> th.Tensor:
+        """The triplet's a~: for each a_t a different action, uniform over the other n - 1.
+
+        :param actions: int64 a_t, shape (B,)
+        :return: int64 a~ with a~ != a_t everywhere
+        """
+        shift = th.randint(1, self.n_actions, actions.shape, device=actions.device)
+        return (actions + shift) % self.n_actions
+
     def _forward_passes(
         self,
         images: th.Tensor,
@@ -136,9 +145,7 @@ class AR4EModule(CuriosityModule):
         trunk_now, trunk_next = self.forward_model.trunk(th.cat([images, next_images])).split(batch)
         pairs = {"prediction": (trunk_now, actions), "next_features": (trunk_next, noop)}
         if with_negative:
-            # a~ != a_t, uniform over the other actions: shift a_t by 1..n-1 modulo n.
-            shift = th.randint(1, self.n_actions, (batch,), device=actions.device)
-            pairs["negative_prediction"] = (trunk_now, (actions + shift) % self.n_actions)
+            pairs["negative_prediction"] = (trunk_now, self.negative_actions(actions))
         if with_current:
             pairs["features"] = (trunk_now, noop)
         arm = self.forward_model.arm.responses()

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import os
+import pickle
 import tempfile
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -301,7 +302,7 @@ class CuriosityModule(nn.Module, ABC):
 def _read_state(path: str | os.PathLike) -> dict[str, Any]:
     try:
         return th.load(os.fspath(path), map_location="cpu", weights_only=False)
-    except (OSError, RuntimeError, EOFError) as error:
+    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError) as error:
         raise ValueError(f"Cannot read a curiosity module from {path}: {error}") from error
 
 

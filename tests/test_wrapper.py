@@ -1,0 +1,109 @@
+"""AR4ERewardWrapper: rewards, terminal observations across episode ends, infos, modes, wrapper chains."""
+
+import numpy as np
+import pytest
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize, VecTransposeImage
+
+from sb3_ar4e import AR4EModule, AR4ERewardWrapper, ICMModule
+
+
+def run(env, n_steps: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    env.reset()
+    steps = []
+    for _ in range(n_steps):
+        actions = rng.integers(0, 4, env.num_envs)
+        steps.append((actions, *env.step(actions)))
+    return steps
+
+
+def test_default_module_uses_the_envs_noop(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv)
+    assert isinstance(env.module, AR4EModule) and env.module.noop_code == 3
+
+
+def test_transitions_across_episode_ends_use_the_terminal_observation(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv)
+    steps = run(env, 12)
+    assert sum(dones.sum() for _, _, _, dones, _ in steps) >= 4  # several episode ends were crossed
+    obs, actions, next_obs = env.pop_transitions().batch()
+    # Within an episode the scripted frame code goes up by one each step, the last step included.
+    np.testing.assert_array_equal(next_obs[:, 0, 0, 0], obs[:, 0, 0, 0] + 1)
+    np.testing.assert_array_equal(actions, np.concatenate([a for a, *_ in steps]))
+
+
+def test_reward_is_extrinsic_plus_eta_times_the_modules_distance(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv)
+    steps = run(env, 8)
+    obs, actions, next_obs = env.pop_transitions().batch()
+    intrinsic = np.concatenate([[info["intrinsic_reward"] for info in infos] for *_, infos in steps])
+    recomputed = env.module.intrinsic_reward(obs, actions, next_obs)
+    np.testing.assert_allclose(intrinsic, recomputed, rtol=1e-4, atol=1e-8)  # batch sizes differ
+    rewards = np.concatenate([r for _, _, r, _, _ in steps])
+    extrinsic = np.concatenate([[info["extrinsic_reward"] for info in infos] for *_, infos in steps])
+    np.testing.assert_array_equal(extrinsic, actions)  # the scripted env pays the action taken
+    np.testing.assert_allclose(rewards, extrinsic + intrinsic, rtol=1e-5)
+    assert (intrinsic > 0).all()
+
+
+def test_episode_intrinsic_return_is_reported_at_episode_ends(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv)
+    steps = run(env, 3)  # env 0's episodes last 3 steps
+    infos = [infos[0] for *_, infos in steps]
+    assert "intrinsic_return" not in infos[0]
+    assert infos[2]["intrinsic_return"] == pytest.approx(sum(info["intrinsic_reward"] for info in infos))
+
+
+def test_intrinsic_only_drops_the_extrinsic_reward(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv, intrinsic_only=True)
+    for _, _, rewards, _, infos in run(env, 5):
+        np.testing.assert_allclose(rewards, [info["intrinsic_reward"] for info in infos], rtol=1e-6)
+
+
+def test_icm_through_the_same_api(scripted_venv):
+    module = ICMModule(scripted_venv.observation_space, scripted_venv.action_space)
+    env = AR4ERewardWrapper(scripted_venv, module=module)
+    run(env, 4)
+    assert env.module is module and len(env.pop_transitions()) == 8
+
+
+def test_vec_monitor_inside_logs_extrinsic_returns_and_outside_the_total(make_venv):
+    inside = AR4ERewardWrapper(VecMonitor(make_venv()))
+    outside = VecMonitor(AR4ERewardWrapper(make_venv()))
+    for env in (inside, outside):
+        steps = run(env, 3)
+        info = steps[2][-1][0]
+        extrinsic = sum(float(a[0]) for a, *_ in steps)
+        assert info["episode"]["r"] == pytest.approx(extrinsic if env is inside else sum(s[2][0] for s in steps), 1e-4)
+
+
+def test_frame_stack_transpose_and_normalize_chains(make_venv):
+    stacked = AR4ERewardWrapper(VecFrameStack(make_venv(), 2))
+    assert stacked.module.layout.channels == 2
+    transposed = AR4ERewardWrapper(VecTransposeImage(make_venv(shape=(16, 16, 1))))
+    channel_last = AR4ERewardWrapper(make_venv(shape=(16, 16, 1)))
+    assert channel_last.module.layout.channels_first is False
+    normalized_inside = AR4ERewardWrapper(VecNormalize(make_venv()))
+    assert normalized_inside.module.layout.scale == 1.0  # VecNormalize's float observations
+    normalized_outside = VecNormalize(AR4ERewardWrapper(make_venv()))
+    for env in (stacked, transposed, channel_last, normalized_inside, normalized_outside):
+        steps = run(env, 7)
+        assert all(np.isfinite(rewards).all() for _, _, rewards, _, _ in steps)
+    obs, _, next_obs = stacked.pop_transitions().batch()
+    np.testing.assert_array_equal(next_obs[:, -1, 0, 0], obs[:, -1, 0, 0] + 1)
+
+
+def test_a_module_built_for_other_spaces_is_refused(scripted_venv):
+    other = AR4EModule(spaces.Box(0, 255, (1, 42, 42), np.uint8), spaces.Discrete(4))
+    with pytest.raises(ValueError, match="built for observations"):
+        AR4ERewardWrapper(scripted_venv, module=other)
+
+
+def test_step_before_reset_and_no_recording_are_named(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv, record_transitions=False)
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.step(np.zeros(2, dtype=int))
+    run(env, 2)
+    with pytest.raises(RuntimeError, match="record_transitions=False"):
+        env.pop_transitions()
