@@ -1,0 +1,52 @@
+"""Vectorised MyWayHome envs for SB3."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from sb3_ar4e.envs.my_way_home import MyWayHomeEnv
+from sb3_ar4e.envs.settings import normalize_setting
+
+
+def make_my_way_home_vec_env(
+    setting: str,
+    n_envs: int = 1,
+    seed: int | None = None,
+    vec_env_cls: type[DummyVecEnv] | type[SubprocVecEnv] | None = None,
+    monitor_dir: str | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    vec_env_kwargs: dict[str, Any] | None = None,
+) -> VecEnv:
+    """``n_envs`` monitored MyWayHome envs, with ``success`` in Monitor's episode info.
+
+    The default is :class:`DummyVecEnv`: every ``DoomGame`` already runs in its own engine process,
+    so one Python process stepping eight games runs them in parallel, and SubprocVecEnv's extra
+    pipes only cost time (``benchmarks/env_throughput.py`` measures both).
+
+    :param setting: ``"dense"``, ``"sparse"`` or ``"very_sparse"``
+    :param n_envs: number of envs
+    :param seed: env ``i`` is reset with ``seed + i`` on the first reset; ``None`` for random
+    :param vec_env_cls: ``DummyVecEnv`` (default) or ``SubprocVecEnv``
+    :param monitor_dir: folder for the Monitor CSV files; ``None`` for none
+    :param env_kwargs: extra keyword arguments of :class:`MyWayHomeEnv`
+    :param vec_env_kwargs: keyword arguments of the VecEnv class
+    """
+    setting = normalize_setting(setting)
+    if not isinstance(n_envs, int) or n_envs < 1:
+        raise ValueError(f"n_envs must be a positive int, got {n_envs!r}")
+    env_kwargs = dict(env_kwargs or {})
+    if "setting" in env_kwargs:
+        raise ValueError("pass the setting as make_my_way_home_vec_env's first argument, not in env_kwargs")
+    return make_vec_env(
+        MyWayHomeEnv,
+        n_envs=n_envs,
+        seed=seed,
+        env_kwargs={"setting": setting, **env_kwargs},
+        vec_env_cls=vec_env_cls or DummyVecEnv,
+        vec_env_kwargs=vec_env_kwargs,
+        monitor_dir=monitor_dir,
+        monitor_kwargs={"info_keywords": ("success",)},
+    )
