@@ -9,6 +9,7 @@ from sb3_ar4e.networks import (
     UniverseHead,
     UniverseHeadExtractor,
 )
+from sb3_ar4e.recurrent_a2c import RecurrentA2C
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 __version__ = "0.1.0"
@@ -23,6 +24,7 @@ __all__ = [
     "CuriosityModule",
     "ICMModule",
     "LOSS_ROWS",
+    "RecurrentA2C",
     "ActionRepresentationModule",
     "StateTransitionNetwork",
     "UniverseHead",

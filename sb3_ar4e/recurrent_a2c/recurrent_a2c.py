@@ -1,0 +1,342 @@
+"""RecurrentA2C: synchronous A2C with an LSTM policy, the stand-in for the paper's A3C agent."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+from sb3_contrib.common.recurrent.type_aliases import RNNStates
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import explained_variance, obs_as_tensor
+from stable_baselines3.common.vec_env import VecEnv
+from torch.nn import functional as F
+
+from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
+from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
+
+SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
+
+SUPPORTED_OBSERVATION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
+SUPPORTED_ACTION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
+
+
+def _names(space_types: tuple[type[spaces.Space], ...]) -> str:
+    return ", ".join(space_type.__name__ for space_type in space_types)
+
+
+class RecurrentA2C(OnPolicyAlgorithm):
+    """Advantage Actor-Critic with a recurrent (LSTM) policy: A2C's update (one gradient step on the
+    whole rollout, no ratio clipping, no epochs) on ``n_envs`` sequences of ``n_steps`` steps.
+
+    The LSTM state is carried from one rollout to the next and reset where an episode starts; each
+    update back-propagates through the ``n_steps`` of its rollout (truncated BPTT, as A3C). The defaults
+    are the A3C agent of the AR4E and ICM papers: Adam at 1e-4, 20-step rollouts, gamma 0.99, GAE lambda
+    1.0 (n-step returns), entropy 0.01, value coefficient 0.5, gradient norm clipped at 40. A3C sums the
+    losses over a rollout where SB3 averages them; Adam is insensitive to that scale, the clip is not.
+
+    :param policy: "CnnLstmPolicy", "MlpLstmPolicy" or a ``RecurrentActorCriticPolicy`` subclass
+    :param env: the environment to learn from (if registered in Gym, can be str)
+    :param learning_rate: learning rate, or a function of the remaining progress (1 to 0)
+    :param n_steps: steps per env in a rollout, and the BPTT length
+    :param gamma: discount factor
+    :param gae_lambda: GAE lambda (1.0: n-step returns bootstrapped at the end of the rollout)
+    :param ent_coef: entropy coefficient
+    :param vf_coef: value loss coefficient
+    :param max_grad_norm: the gradient norm is clipped to this value
+    :param normalize_advantage: normalise advantages per rollout (not in A2C/A3C)
+    :param use_sde: use generalised State Dependent Exploration (Box actions)
+    :param sde_sample_freq: sample a new gSDE noise matrix every n steps (-1: once per rollout)
+    :param rollout_buffer_class: a :class:`RecurrentSequenceRolloutBuffer` subclass (None: that class)
+    :param rollout_buffer_kwargs: keyword arguments of the rollout buffer
+    :param stats_window_size: episodes averaged in the rollout logs
+    :param tensorboard_log: tensorboard log folder (None: no tensorboard)
+    :param policy_kwargs: keyword arguments of the policy (e.g. ``lstm_hidden_size``)
+    :param verbose: 0 no output, 1 info, 2 debug
+    :param seed: seed of the pseudo-random generators
+    :param device: torch device ("auto": GPU if available)
+    :param _init_setup_model: build the networks at creation
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "CnnLstmPolicy": CnnLstmPolicy,
+        "MlpLstmPolicy": MlpLstmPolicy,
+    }
+    policy: RecurrentActorCriticPolicy
+    rollout_buffer: RecurrentSequenceRolloutBuffer
+
+    def __init__(
+        self,
+        policy: str | type[RecurrentActorCriticPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-4,
+        n_steps: int = 20,
+        gamma: float = 0.99,
+        gae_lambda: float = 1.0,
+        ent_coef: float = 0.01,
+        vf_coef: float = 0.5,
+        max_grad_norm: float = 40.0,
+        normalize_advantage: bool = False,
+        use_sde: bool = False,
+        sde_sample_freq: int = -1,
+        rollout_buffer_class: type[RecurrentSequenceRolloutBuffer] | None = None,
+        rollout_buffer_kwargs: dict[str, Any] | None = None,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        _init_setup_model: bool = True,
+    ) -> None:
+        self._check_policy(policy)
+        if n_steps < 1:
+            raise ValueError(f"RecurrentA2C needs n_steps >= 1 (steps per env in a rollout), got {n_steps}")
+        rollout_buffer_class = rollout_buffer_class or RecurrentSequenceRolloutBuffer
+        if not issubclass(rollout_buffer_class, RecurrentSequenceRolloutBuffer):
+            raise ValueError(
+                f"RecurrentA2C needs a RecurrentSequenceRolloutBuffer subclass, got {rollout_buffer_class}"
+            )
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            n_steps=n_steps,
+            gamma=gamma,
+            gae_lambda=gae_lambda,
+            ent_coef=ent_coef,
+            vf_coef=vf_coef,
+            max_grad_norm=max_grad_norm,
+            use_sde=use_sde,
+            sde_sample_freq=sde_sample_freq,
+            rollout_buffer_class=rollout_buffer_class,
+            rollout_buffer_kwargs=rollout_buffer_kwargs,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+            # checked below with a ValueError rather than SB3's assert
+            supported_action_spaces=None,
+        )
+        if self.env is not None:
+            self._check_spaces(self.observation_space, self.action_space)
+        self.normalize_advantage = normalize_advantage
+        self._last_lstm_states: RNNStates | None = None
+        if _init_setup_model:
+            self._setup_model()
+
+    def _check_policy(self, policy: str | type[BasePolicy]) -> None:
+        expected = f"one of {sorted(self.policy_aliases)} or a RecurrentActorCriticPolicy subclass"
+        if isinstance(policy, str):
+            if policy not in self.policy_aliases:
+                raise ValueError(f"RecurrentA2C needs a recurrent policy: {expected}; got {policy!r}")
+        elif not (isinstance(policy, type) and issubclass(policy, RecurrentActorCriticPolicy)):
+            raise ValueError(f"RecurrentA2C needs a recurrent policy: {expected}; got {policy!r}")
+
+    @staticmethod
+    def _check_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> None:
+        if not isinstance(observation_space, SUPPORTED_OBSERVATION_SPACES):
+            raise ValueError(
+                f"RecurrentA2C supports {_names(SUPPORTED_OBSERVATION_SPACES)} observation spaces, "
+                f"got {observation_space}"
+            )
+        if not isinstance(action_space, SUPPORTED_ACTION_SPACES):
+            raise ValueError(
+                f"RecurrentA2C supports {_names(SUPPORTED_ACTION_SPACES)} action spaces, got {action_space}"
+            )
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        lstm = self.policy.lstm_actor
+        state_shape = (lstm.num_layers, self.n_envs, lstm.hidden_size)
+        pi_states = (th.zeros(state_shape, device=self.device), th.zeros(state_shape, device=self.device))
+        # a separate critic LSTM (sb3-contrib's policies) has its own states; a shared one reuses pi's
+        vf_states = pi_states
+        if self.policy.lstm_critic is not None:
+            vf_states = tuple(th.zeros_like(state) for state in pi_states)
+        self._last_lstm_states = RNNStates(pi_states, vf_states)
+
+    def collect_rollouts(
+        self,
+        env: VecEnv,
+        callback: BaseCallback,
+        rollout_buffer: RecurrentSequenceRolloutBuffer,  # type: ignore[override]
+        n_rollout_steps: int,
+    ) -> bool:
+        """Collect ``n_rollout_steps`` steps per env with the current policy, carrying the LSTM state.
+
+        :param env: the training environment
+        :param callback: called at every step and at the start and end of the rollout
+        :param rollout_buffer: the buffer to fill
+        :param n_rollout_steps: steps per env
+        :return: False if the callback stopped training early
+        """
+        assert self._last_obs is not None and self._last_lstm_states is not None
+        self.policy.set_training_mode(False)
+        n_steps = 0
+        rollout_buffer.reset()
+        if self.use_sde:
+            self.policy.reset_noise(env.num_envs)
+        callback.on_rollout_start()
+
+        lstm_states = self._last_lstm_states
+        while n_steps < n_rollout_steps:
+            if self.use_sde and self.sde_sample_freq > 0 and n_steps % self.sde_sample_freq == 0:
+                self.policy.reset_noise(env.num_envs)
+
+            with th.no_grad():
+                obs_tensor = obs_as_tensor(self._last_obs, self.device)  # type: ignore[arg-type]
+                episode_starts = th.tensor(self._last_episode_starts, dtype=th.float32, device=self.device)
+                actions, values, log_probs, lstm_states = self.policy(obs_tensor, lstm_states, episode_starts)
+            actions = actions.cpu().numpy()
+
+            clipped_actions = actions
+            if isinstance(self.action_space, spaces.Box):
+                if self.policy.squash_output:
+                    clipped_actions = self.policy.unscale_action(clipped_actions)
+                else:
+                    clipped_actions = np.clip(actions, self.action_space.low, self.action_space.high)
+
+            new_obs, rewards, dones, infos = env.step(clipped_actions)
+            self.num_timesteps += env.num_envs
+
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+
+            self._update_info_buffer(infos, dones)
+            n_steps += 1
+
+            if isinstance(self.action_space, spaces.Discrete):
+                actions = actions.reshape(-1, 1)
+
+            # a time-limit truncation is not a terminal state: bootstrap with the value of the true last
+            # observation, read with the LSTM state that observation would have had
+            truncated = [
+                idx
+                for idx, done in enumerate(dones)
+                if done
+                and infos[idx].get("terminal_observation") is not None
+                and infos[idx].get("TimeLimit.truncated", False)
+            ]
+            if truncated:
+                terminal_obs = np.stack([infos[idx]["terminal_observation"] for idx in truncated])
+                terminal_states = tuple(state[:, truncated].contiguous() for state in lstm_states.vf)
+                with th.no_grad():
+                    terminal_values = self.policy.predict_values(
+                        self.policy.obs_to_tensor(terminal_obs)[0],
+                        terminal_states,  # type: ignore[arg-type]
+                        th.zeros(len(truncated), device=self.device),
+                    )
+                rewards[truncated] += self.gamma * terminal_values.flatten().cpu().numpy()
+
+            rollout_buffer.add(
+                self._last_obs,  # type: ignore[arg-type]
+                actions,
+                rewards,
+                self._last_episode_starts,  # type: ignore[arg-type]
+                values,
+                log_probs,
+                lstm_states=self._last_lstm_states,
+            )
+            self._last_obs = new_obs  # type: ignore[assignment]
+            self._last_episode_starts = dones
+            self._last_lstm_states = lstm_states
+
+        with th.no_grad():
+            episode_starts = th.tensor(dones, dtype=th.float32, device=self.device)
+            values = self.policy.predict_values(
+                obs_as_tensor(new_obs, self.device),  # type: ignore[arg-type]
+                lstm_states.vf,  # type: ignore[arg-type]
+                episode_starts,
+            )
+        rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
+
+        callback.update_locals(locals())
+        callback.on_rollout_end()
+        return True
+
+    def train(self) -> None:
+        """One gradient step on the whole rollout, replayed as ``n_envs`` sequences from the LSTM states
+        the rollout started with.
+        """
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+
+        (rollout_data,) = self.rollout_buffer.get()
+        actions = rollout_data.actions
+        if isinstance(self.action_space, spaces.Discrete):
+            actions = actions.long().flatten()
+
+        values, log_prob, entropy = self.policy.evaluate_actions(
+            rollout_data.observations, actions, rollout_data.lstm_states, rollout_data.episode_starts
+        )
+        values = values.flatten()
+
+        advantages = rollout_data.advantages
+        if self.normalize_advantage:
+            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+
+        policy_loss = -(advantages * log_prob).mean()
+        # value loss against the TD(gae_lambda) returns
+        value_loss = F.mse_loss(rollout_data.returns, values)
+        # without a closed-form entropy, -log_prob estimates it
+        entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+        loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+
+        self.policy.optimizer.zero_grad()
+        loss.backward()
+        grad_norm = th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+        self.policy.optimizer.step()
+        self._n_updates += 1
+
+        explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/explained_variance", explained_var)
+        self.logger.record("train/entropy_loss", entropy_loss.item())
+        self.logger.record("train/policy_loss", policy_loss.item())
+        self.logger.record("train/value_loss", value_loss.item())
+        self.logger.record("train/loss", loss.item())
+        self.logger.record("train/grad_norm", grad_norm.item())
+        if hasattr(self.policy, "log_std"):
+            self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+
+    def learn(
+        self: SelfRecurrentA2C,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 100,
+        tb_log_name: str = "RecurrentA2C",
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfRecurrentA2C:
+        """Train for ``total_timesteps`` env steps.
+
+        :param total_timesteps: env steps to train for (summed over envs)
+        :param callback: callback(s) called at every step
+        :param log_interval: rollouts between two log dumps
+        :param tb_log_name: name of the tensorboard run
+        :param reset_num_timesteps: restart the step count (and the envs) instead of continuing
+        :param progress_bar: show a progress bar (needs tqdm and rich)
+        :return: the trained model
+        """
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+    def _excluded_save_params(self) -> list[str]:
+        # rebuilt as zeros by _setup_model on load; a loaded model starts new episodes
+        return [*super()._excluded_save_params(), "_last_lstm_states"]
