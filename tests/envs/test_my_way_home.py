@@ -11,6 +11,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from stable_baselines3.common.env_checker import check_env
 
 from sb3_ar4e.envs import (
@@ -136,8 +137,10 @@ def test_unseeded_resets_vary(dense_env: MyWayHomeEnv) -> None:
     assert len(starts) > 1
 
 
-def test_sb3_check_env_passes(make_env: Callable) -> None:
-    check_env(make_env("sparse"), warn=True)
+def test_sb3_and_gymnasium_env_checkers_pass(make_env: Callable) -> None:
+    env = make_env("sparse")
+    check_env(env, warn=True)
+    gymnasium_check_env(env, skip_render_check=True)  # also checks that reset(seed=...) repeats
 
 
 def test_render_gives_colour_frame(make_env: Callable) -> None:
