@@ -4,9 +4,12 @@ Usage::
 
     python benchmarks/env_throughput.py --steps 8000 --n-envs 1 4 8
 
-Each configuration is built, reset and warmed up untimed; only ``VecEnv.step`` calls are timed.
-An agent step is one action repeated ``--frame-skip`` tics; with ``n`` envs one ``step`` call makes
-``n`` agent steps. Episode auto-resets inside the timed loop are counted, as they are in training.
+Every configuration is built first and kept open; then ``--repeats`` rounds time each configuration
+in turn (``--steps`` agent steps per round), so that load from other work on a shared machine hits
+all configurations alike; the table gives the median round and the range. Only ``VecEnv.step``
+calls are timed, after an untimed reset and warm-up. An agent step is one action repeated
+``--frame-skip`` tics; with ``n`` envs one ``step`` call makes ``n`` agent steps. Episode
+auto-resets inside the timed loop are counted, as they are in training.
 """
 
 from __future__ import annotations
@@ -55,7 +58,8 @@ def measure(venv: VecEnv, total_steps: int, warmup_calls: int, seed: int) -> flo
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--steps", type=int, default=8000, help="timed agent steps per configuration")
+    parser.add_argument("--steps", type=int, default=4000, help="timed agent steps per configuration and round")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved timing rounds")
     parser.add_argument("--n-envs", type=int, nargs="+", default=[1, 4, 8], help="numbers of envs to try")
     parser.add_argument("--vec-env", nargs="+", choices=list(VEC_ENV_CLASSES), default=list(VEC_ENV_CLASSES))
     parser.add_argument("--setting", choices=SETTINGS, default="dense")
@@ -65,37 +69,45 @@ def main() -> None:
     parser.add_argument("--start-method", default=None, help="SubprocVecEnv start method (SB3's default if unset)")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    if args.steps < 1:
-        parser.error("--steps must be positive")
+
+    if args.steps < 1 or args.repeats < 1:
+        parser.error("--steps and --repeats must be positive")
 
     env_kwargs = {"frame_skip": args.frame_skip, "screen_resolution": args.screen_resolution}
-    rows = []
-    for vec_env_name in args.vec_env:
-        for n_envs in args.n_envs:
-            vec_env_kwargs = {"start_method": args.start_method} if vec_env_name == "SubprocVecEnv" else None
-            venv = make_my_way_home_vec_env(
-                args.setting,
-                n_envs=n_envs,
-                seed=args.seed,
-                vec_env_cls=VEC_ENV_CLASSES[vec_env_name],
-                env_kwargs=env_kwargs,
-                vec_env_kwargs=vec_env_kwargs,
-            )
-            try:
-                steps_per_second = measure(venv, args.steps, args.warmup, args.seed)
-            finally:
-                venv.close()
-            rows.append((vec_env_name, n_envs, steps_per_second))
-            print(f"  {vec_env_name:<14} n_envs={n_envs:<2} {steps_per_second:8.0f} steps/s", flush=True)
+    configurations: dict[tuple[str, int], VecEnv] = {}
+    try:
+        for vec_env_name in args.vec_env:
+            for n_envs in args.n_envs:
+                vec_env_kwargs = {"start_method": args.start_method} if vec_env_name == "SubprocVecEnv" else None
+                configurations[(vec_env_name, n_envs)] = make_my_way_home_vec_env(
+                    args.setting,
+                    n_envs=n_envs,
+                    seed=args.seed,
+                    vec_env_cls=VEC_ENV_CLASSES[vec_env_name],
+                    env_kwargs=env_kwargs,
+                    vec_env_kwargs=vec_env_kwargs,
+                )
+        rates: dict[tuple[str, int], list[float]] = {key: [] for key in configurations}
+        for round_index in range(args.repeats):
+            for (vec_env_name, n_envs), venv in configurations.items():
+                rate = measure(venv, args.steps, args.warmup, args.seed + round_index)
+                rates[(vec_env_name, n_envs)].append(rate)
+                print(
+                    f"  round {round_index + 1}: {vec_env_name:<14} n_envs={n_envs:<2} {rate:8.0f} steps/s", flush=True
+                )
+    finally:
+        for venv in configurations.values():
+            venv.close()
 
     print(
         f"\nMyWayHome-{args.setting}, {args.screen_resolution}, frame skip {args.frame_skip}, "
-        f"{args.steps} timed agent steps per row"
+        f"{args.repeats} rounds of {args.steps} timed agent steps"
     )
-    print(f"| {'vec env':<14} | {'n_envs':>6} | {'agent steps/s':>13} |")
-    print(f"|{'-' * 16}|{'-' * 8}|{'-' * 15}|")
-    for vec_env_name, n_envs, steps_per_second in rows:
-        print(f"| {vec_env_name:<14} | {n_envs:>6} | {steps_per_second:>13.0f} |")
+    print(f"| {'vec env':<14} | {'n_envs':>6} | {'median steps/s':>14} | {'range':>11} |")
+    print(f"|{'-' * 16}|{'-' * 8}|{'-' * 16}|{'-' * 13}|")
+    for (vec_env_name, n_envs), samples in rates.items():
+        spread = f"{min(samples):.0f}-{max(samples):.0f}"
+        print(f"| {vec_env_name:<14} | {n_envs:>6} | {np.median(samples):>14.0f} | {spread:>11} |")
 
 
 if __name__ == "__main__":
