@@ -1,0 +1,122 @@
+"""train() is A2C's update: with the LSTM replaced by the identity, the loss and every gradient equal a
+hand computation of A2C's loss on the same rollout; truncations are bootstrapped with the right state."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch as th
+from torch import nn
+from torch.nn import functional as F
+
+from sb3_ar4e import RecurrentA2C
+
+from .recurrent_a2c_helpers import CueMemoryEnv, EpisodeClockEnv, collect_rollout
+
+
+class IdentityLSTM(nn.Module):
+    """Stands in for ``nn.LSTM``: the output is the input, the states pass through unchanged.
+
+    :param size: input and hidden size
+    """
+
+    def __init__(self, size: int) -> None:
+        super().__init__()
+        self.input_size = self.hidden_size = size
+        self.num_layers = 1
+
+    def forward(
+        self, inputs: th.Tensor, states: tuple[th.Tensor, th.Tensor]
+    ) -> tuple[th.Tensor, tuple[th.Tensor, th.Tensor]]:
+        return inputs, states
+
+
+def hand_returns(
+    rewards: np.ndarray, episode_starts: np.ndarray, last_values: np.ndarray, last_dones: np.ndarray, gamma: float
+) -> np.ndarray:
+    """n-step discounted returns, bootstrapped with the last value unless the episode just ended."""
+    returns = np.zeros_like(rewards)
+    running, next_start = last_values, last_dones.astype(np.float32)
+    for t in reversed(range(len(rewards))):
+        running = rewards[t] + gamma * (1.0 - next_start) * running
+        returns[t], next_start = running, episode_starts[t]
+    return returns
+
+
+def test_loss_and_gradients_equal_a_hand_computation_of_a2c(make_vec_env) -> None:
+    gamma, ent_coef, vf_coef = 0.9, 0.05, 0.3
+    model = RecurrentA2C(
+        "MlpLstmPolicy",
+        make_vec_env(lambda: CueMemoryEnv(delay=3), n_envs=3, seed=1),
+        n_steps=7,
+        gamma=gamma,
+        ent_coef=ent_coef,
+        vf_coef=vf_coef,
+        max_grad_norm=1e9,  # no clipping, so the stored gradients are the loss's
+        policy_kwargs=dict(lstm_hidden_size=3),
+        seed=0,
+    )
+    model.policy.lstm_actor = IdentityLSTM(3)
+    collect_rollout(model)
+    buffer = model.rollout_buffer
+    assert buffer.episode_starts[1:].any() and buffer.rewards.sum() > 0, "the rollout should cross episodes"
+    reference = copy.deepcopy(model.policy)
+    model.train()
+
+    # A2C by hand, time-major: with the identity LSTM the heads read the observation itself
+    observations = th.as_tensor(buffer.observations)
+    actions = th.as_tensor(buffer.actions[..., 0]).long()
+    with th.no_grad():
+        last_values = reference.value_net(th.as_tensor(model._last_obs)).flatten().numpy()
+    returns = hand_returns(buffer.rewards, buffer.episode_starts, last_values, model._last_episode_starts, gamma)
+    np.testing.assert_allclose(buffer.returns, returns, rtol=1e-5, atol=1e-6)
+
+    log_probs_all = F.log_softmax(reference.action_net(observations), dim=-1)
+    log_probs = log_probs_all.gather(-1, actions[..., None]).squeeze(-1)
+    entropy = -(log_probs_all.exp() * log_probs_all).sum(-1)
+    values = reference.value_net(observations).squeeze(-1)
+    returns_t = th.as_tensor(returns)
+    advantages = returns_t - values.detach()
+    loss = -(advantages * log_probs).mean() - ent_coef * entropy.mean() + vf_coef * ((returns_t - values) ** 2).mean()
+    loss.backward()
+
+    np.testing.assert_allclose(model.logger.name_to_value["train/loss"], loss.item(), rtol=1e-5)
+    trained = dict(model.policy.named_parameters())
+    for name, parameter in reference.named_parameters():
+        assert parameter.grad is not None and trained[name].grad is not None, name
+        th.testing.assert_close(trained[name].grad, parameter.grad, rtol=1e-5, atol=1e-7, msg=name)
+
+
+def test_one_update_per_rollout_over_the_whole_rollout(make_vec_env) -> None:
+    model = RecurrentA2C(
+        "MlpLstmPolicy", make_vec_env(CueMemoryEnv, n_envs=2), n_steps=4, policy_kwargs=dict(lstm_hidden_size=4)
+    )
+    model.learn(5 * 4 * 2)
+    assert model._n_updates == 5
+    (samples,) = model.rollout_buffer.get()
+    assert samples.observations.shape == (4 * 2, 3)
+    # env-major: the first n_steps samples are env 0's sequence
+    np.testing.assert_array_equal(samples.observations[:4].numpy(), model.rollout_buffer.observations[:, 0])
+
+
+def test_truncation_is_bootstrapped_with_the_lstm_state_after_the_last_step(make_vec_env) -> None:
+    gamma = 0.9
+    model = RecurrentA2C(
+        "MlpLstmPolicy",
+        make_vec_env(lambda: EpisodeClockEnv(3, truncate=True), n_envs=2),
+        n_steps=5,
+        gamma=gamma,
+        policy_kwargs=dict(lstm_hidden_size=5),
+        seed=0,
+    )
+    collect_rollout(model)
+    policy, buffer = model.policy, model.rollout_buffer
+    with th.no_grad():
+        # replay env 0's first episode (3 steps) to get the state its true last observation is read with
+        features = policy.extract_features(th.as_tensor(buffer.observations[:3, 0]))
+        zeros = th.zeros(1, 1, 5)
+        _, state = policy._process_sequence(features, (zeros, zeros), th.tensor([1.0, 0, 0]), policy.lstm_actor)
+        terminal_value = policy.predict_values(th.ones(1, 2), state, th.zeros(1)).item()
+    np.testing.assert_allclose(buffer.rewards[2], 1.0 + gamma * terminal_value, rtol=1e-5)
+    np.testing.assert_array_equal(buffer.rewards[[0, 1, 3, 4]], 0.0)
