@@ -83,7 +83,7 @@ class AR4ECallback(BaseCallback):
         parts: dict[str, list[float]] = {}
         for _ in range(self.n_epochs):
             for batch in transitions.minibatches(self.batch_size, self.rng):
-                for name, value in self.module.train_step(*batch).items():
+                for name, value in self.module.train_step_on_frames(*batch).items():
                     parts.setdefault(name, []).append(value)
         for name, values in parts.items():
             self.logger.record(f"curiosity/{name}", float(np.mean(values)))

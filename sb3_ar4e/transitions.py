@@ -10,8 +10,24 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+
+
+class FrameBatch(NamedTuple):
+    """Transitions as rows of their distinct frames.
+
+    :param frames: distinct frames, shape (n_frames, *observation_shape)
+    :param actions: a_t, shape (B,)
+    :param observation_rows: row of ``frames`` holding s_t
+    :param next_observation_rows: row of ``frames`` holding s_t+1
+    """
+
+    frames: np.ndarray
+    actions: np.ndarray
+    observation_rows: np.ndarray
+    next_observation_rows: np.ndarray
 
 
 @dataclass
@@ -41,19 +57,27 @@ class Transitions:
         obs_rows, next_rows = self.observation_index[indices], self.next_observation_index[indices]
         return self.frames[obs_rows], self.actions[indices], self.frames[next_rows]
 
-    def minibatches(
-        self, batch_size: int | None, rng: np.random.Generator
-    ) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    def frame_batch(self, indices: np.ndarray | slice = slice(None)) -> FrameBatch:
+        """Some transitions with each distinct frame once (for ``CuriosityModule.train_step_on_frames``).
+
+        :param indices: which transitions (default all)
+        :return: the frames they use and, per transition, a_t and the rows of s_t and s_t+1
+        """
+        obs_rows, next_rows = self.observation_index[indices], self.next_observation_index[indices]
+        used, rows = np.unique(np.concatenate([obs_rows, next_rows]), return_inverse=True)
+        return FrameBatch(self.frames[used], self.actions[indices], rows[: len(obs_rows)], rows[len(obs_rows) :])
+
+    def minibatches(self, batch_size: int | None, rng: np.random.Generator) -> Iterator[FrameBatch]:
         """Shuffled minibatches covering every transition once.
 
         :param batch_size: transitions per minibatch; None gives one batch of all of them
         :param rng: source of the shuffle
-        :return: an iterator of (observations, actions, next observations)
+        :return: an iterator of frame batches
         """
         order = rng.permutation(len(self))
         size = batch_size or len(self)
         for start in range(0, len(self), size):
-            yield self.batch(order[start : start + size])
+            yield self.frame_batch(order[start : start + size])
 
 
 class TransitionRecorder:

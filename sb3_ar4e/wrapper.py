@@ -8,12 +8,14 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepR
 
 from sb3_ar4e.curiosity import AR4EModule, CuriosityModule
 from sb3_ar4e.curiosity.spaces import spaces_match
+from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
 from sb3_ar4e.transitions import TransitionRecorder, Transitions
 
 
 class AR4ERewardWrapper(VecEnvWrapper):
     """Computes r_i for the whole batch at each step, in one forward pass, and adds it to the reward before
     SB3 stores it, so it enters GAE. It records the transitions for :class:`~sb3_ar4e.AR4ECallback`.
+    Each frame is encoded once: s_t+1's encoding for this step's reward is reused as next step's s_t.
 
     Across an episode end the transition's next observation is ``infos[i]["terminal_observation"]``, the
     true last frame, never the first frame of the next episode. Each info gets ``extrinsic_reward`` and
@@ -50,6 +52,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
                 f"{module.action_space}, but the VecEnv has {venv.observation_space} and {venv.action_space}"
             )
         self.module = module
+        self.reward_stream = IntrinsicRewardStream(module)
         self.intrinsic_only = intrinsic_only
         self.record_transitions = record_transitions
         self.recorder = TransitionRecorder(max_recorded_steps)
@@ -62,6 +65,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
     def reset(self) -> VecEnvObs:
         observations = self.venv.reset()
         self._observations = observations
+        self.reward_stream.reset()
         self._episode_intrinsic[:] = 0.0
         if self.record_transitions:
             self.recorder.start(observations)
@@ -75,13 +79,16 @@ class AR4ERewardWrapper(VecEnvWrapper):
         if self._observations is None:
             raise RuntimeError("AR4ERewardWrapper.step() before reset(): reset the VecEnv first")
         observations, extrinsic, dones, infos = self.venv.step_wait()
-        terminal_observations = {int(i): _terminal_observation(infos[i], i) for i in np.flatnonzero(dones)}
+        done_rows = np.flatnonzero(dones)
+        terminal_observations = {int(i): _terminal_observation(infos[i], i) for i in done_rows}
         next_observations = observations
-        if terminal_observations:
+        if terminal_observations:  # s_t+1 is the true last frame, not the next episode's first
             next_observations = observations.copy()
             for i, frame in terminal_observations.items():
                 next_observations[i] = frame
-        intrinsic = self.module.intrinsic_reward(self._observations, self._actions, next_observations)
+        intrinsic = self.reward_stream.step(
+            self._observations, self._actions, next_observations, observations, done_rows
+        )
         if self.record_transitions:
             self.recorder.add(self._actions, observations, terminal_observations)
         self._observations = observations

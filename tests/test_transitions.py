@@ -54,8 +54,27 @@ def test_minibatches_cover_every_transition_once():
     for value in range(1, 5):
         recorder.add(np.arange(3) + 3 * value, frames(value, 3), {})
     transitions = recorder.pop()
-    seen = np.concatenate([a for _, a, _ in transitions.minibatches(5, np.random.default_rng(0))])
+    batches = list(transitions.minibatches(5, np.random.default_rng(0)))
+    seen = np.concatenate([batch.actions for batch in batches])
     assert sorted(seen.tolist()) == sorted(transitions.actions.tolist()) and len(seen) == 12
+    for batch in batches:  # rows index the batch's own distinct frames: step k has frames k and k + 1
+        np.testing.assert_array_equal(batch.frames[batch.observation_rows, 0, 0, 0], batch.actions // 3 - 1)
+        np.testing.assert_array_equal(batch.frames[batch.next_observation_rows, 0, 0, 0], batch.actions // 3)
+
+
+def test_frame_batch_holds_each_frame_once_and_gives_the_same_transitions():
+    recorder = TransitionRecorder()
+    recorder.start(frames(0))
+    recorder.add(np.array([1, 2]), frames(1), {})
+    recorder.add(np.array([3, 0]), frames(2), {0: np.full((1, 4, 4), 77, dtype=np.uint8)})
+    transitions = recorder.pop()
+    obs, actions, next_obs = transitions.batch()
+    batch = transitions.frame_batch()
+    # Each used frame once; env 0's reset frame is s_t of the next rollout only.
+    assert len(batch.frames) == len(transitions.frames) - 1 == 6
+    np.testing.assert_array_equal(batch.frames[batch.observation_rows], obs)
+    np.testing.assert_array_equal(batch.frames[batch.next_observation_rows], next_obs)
+    np.testing.assert_array_equal(batch.actions, actions)
 
 
 def test_misuse_is_named():

@@ -107,3 +107,30 @@ def test_step_before_reset_and_no_recording_are_named(scripted_venv):
     run(env, 2)
     with pytest.raises(RuntimeError, match="record_transitions=False"):
         env.pop_transitions()
+
+
+def test_reward_stream_reuses_encodings_and_matches_the_plain_reward(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv)
+    calls = []
+    encode = env.module.encode
+    env.module.encode = lambda images: calls.append(len(images)) or encode(images)
+    steps = run(env, 9)
+    # One encode of the reset frames, then one per step for s_t+1, plus one per step where episodes ended.
+    n_steps_with_ends = sum(bool(dones.any()) for _, _, _, dones, _ in steps)
+    assert len(calls) == 1 + 9 + n_steps_with_ends
+    obs, actions, next_obs = env.pop_transitions().batch()
+    plain = env.module.intrinsic_reward(obs, actions, next_obs)
+    streamed = np.concatenate([[info["intrinsic_reward"] for info in infos] for *_, infos in steps])
+    np.testing.assert_allclose(streamed, plain, rtol=1e-4, atol=1e-8)
+
+
+def test_reward_stream_expires_after_training(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv)
+    run(env, 2)
+    env.module.train_step(*env.pop_transitions().batch())
+    actions = np.array([0, 1])
+    before = env._observations
+    _, _, _, infos = env.step(actions)
+    after_obs = env.pop_transitions().batch()
+    expected = env.module.intrinsic_reward(before, actions, after_obs[2])
+    np.testing.assert_allclose([info["intrinsic_reward"] for info in infos], expected, rtol=1e-4, atol=1e-8)

@@ -9,7 +9,7 @@ import torch as th
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule
+from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule, Encoding
 from sb3_ar4e.networks import StateTransitionNetwork, inverse_model
 
 #: Table III's rows: name -> (forward terms, inverse model on). "L_F" is L_F1 + gamma * L_F2.
@@ -110,14 +110,15 @@ class AR4EModule(CuriosityModule):
         names += ("feature_reduction", "reward_clip", "normalize_reward", "max_grad_norm", "detach_target")
         return {name: getattr(self, name) for name in names}
 
-    def features(self, images: th.Tensor) -> th.Tensor:
-        """phi(s) = f(s, no action) (eq. 4).
+    def encode(self, images: th.Tensor) -> Encoding:
+        """The trunk (Conv1-2) of each state and its feature phi(s) = f(s, no action) (eq. 4).
 
         :param images: network input, float (B, C, H, W)
-        :return: shape (B, feature_dim)
+        :return: (trunk features (B, 32, h, w), phi (B, feature_dim))
         """
-        codes = th.full((len(images),), self.noop_code, dtype=th.long, device=images.device)
-        return self.forward_model(images, codes)
+        trunk = self.forward_model.trunk(images)
+        no_action = self.forward_model.arm.responses()[self.noop_code]
+        return trunk, self.forward_model.predict(trunk, no_action.expand(len(images), -1, -1, -1))
 
     def negative_actions(self, actions: th.Tensor) -> th.Tensor:
         """The triplet's a~: for each a_t a different action, uniform over the other n - 1.
@@ -128,45 +129,34 @@ class AR4EModule(CuriosityModule):
         shift = th.randint(1, self.n_actions, actions.shape, device=actions.device)
         return (actions + shift) % self.n_actions
 
-    def _forward_passes(
-        self,
-        images: th.Tensor,
-        actions: th.Tensor,
-        next_images: th.Tensor,
-        with_negative: bool,
-        with_current: bool,
-    ) -> dict[str, th.Tensor]:
-        """f on every (state, code) pair a batch needs, in one batched pass of the fused head.
+    def predict(self, trunk: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """phi_bar = f(s, a) (eq. 2) from the trunk features of s; the ARM runs once per action code.
 
-        The trunk (Conv1-2) runs once per state and the ARM once per code; only the head runs per pair.
+        :param trunk: Conv2 features of s, shape (B, 32, h, w)
+        :param actions: int64 codes, shape (B,)
+        :return: shape (B, feature_dim)
         """
+        return self.forward_model.predict(trunk, self.forward_model.arm.responses()[actions])
+
+    def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
+        return self.reduce_features((self.predict(encoded[0], actions) - next_encoded[1]) ** 2)
+
+    def compute_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
+        (trunk, features), next_features = encoded, next_encoded[1]
         batch = len(actions)
-        noop = th.full_like(actions, self.noop_code)
-        trunk_now, trunk_next = self.forward_model.trunk(th.cat([images, next_images])).split(batch)
-        pairs = {"prediction": (trunk_now, actions), "next_features": (trunk_next, noop)}
-        if with_negative:
-            pairs["negative_prediction"] = (trunk_now, self.negative_actions(actions))
-        if with_current:
-            pairs["features"] = (trunk_now, noop)
-        arm = self.forward_model.arm.responses()
-        trunk = th.cat([t for t, _ in pairs.values()])
-        codes = th.cat([c for _, c in pairs.values()])
-        outputs = self.forward_model.predict(trunk, arm[codes]).split(batch)
-        return dict(zip(pairs, outputs, strict=True))
-
-    def prediction_error(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> th.Tensor:
-        out = self._forward_passes(images, actions, next_images, with_negative=False, with_current=False)
-        return self.reduce_features((out["prediction"] - out["next_features"]) ** 2)
-
-    def compute_loss(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> CuriosityLoss:
-        out = self._forward_passes(images, actions, next_images, "L_F2" in self.forward_terms, self.use_inverse)
-        target = out["next_features"].detach() if self.detach_target else out["next_features"]
-        positive = self.reduce_features((out["prediction"] - target) ** 2)
+        if "L_F2" in self.forward_terms:
+            # f(s_t, a_t) and f(s_t, a~) in one batched pass of the fused head.
+            codes = th.cat([actions, self.negative_actions(actions)])
+            prediction, negative_prediction = self.predict(trunk.repeat(2, 1, 1, 1), codes).split(batch)
+        else:
+            prediction, negative_prediction = self.predict(trunk, actions), None
+        target = next_features.detach() if self.detach_target else next_features
+        positive = self.reduce_features((prediction - target) ** 2)
         regression = positive.mean()
         zero = regression.new_zeros(())
         triplet = zero
-        if "negative_prediction" in out:
-            negative = self.reduce_features((out["prediction"] - out["negative_prediction"]) ** 2)
+        if negative_prediction is not None:
+            negative = self.reduce_features((prediction - negative_prediction) ** 2)
             triplet = F.relu(self.margin + positive - negative).mean()
         forward = zero
         if "L_F1" in self.forward_terms:
@@ -175,7 +165,7 @@ class AR4EModule(CuriosityModule):
             forward = forward + self.gamma * triplet
         inverse, accuracy = zero, zero
         if self.use_inverse:
-            logits = self.inverse_model(th.cat([out["features"], out["next_features"]], dim=1))
+            logits = self.inverse_model(th.cat([features, next_features], dim=1))
             inverse = F.cross_entropy(logits, actions)
             accuracy = (logits.argmax(dim=1) == actions).float().mean()
         total = self.beta * forward + (1.0 - self.beta) * inverse

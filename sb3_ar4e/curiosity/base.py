@@ -23,6 +23,19 @@ from sb3_ar4e.networks import count_parameters
 
 FEATURE_REDUCTIONS = ("sum", "mean")
 
+#: Per-state tensors a module computes once and shares between transitions (see ``CuriosityModule.encode``).
+Encoding = tuple[th.Tensor, ...]
+
+
+def select(encoded: Encoding, rows: th.Tensor | slice) -> Encoding:
+    """Some rows of an encoding.
+
+    :param encoded: per-state tensors
+    :param rows: indices or a slice
+    :return: the same tensors, those rows only
+    """
+    return tuple(tensor[rows] for tensor in encoded)
+
 
 @dataclass
 class CuriosityLoss:
@@ -94,7 +107,13 @@ class CuriosityModule(nn.Module, ABC):
         self.device = get_device(device)
         self.reward_rms = RunningMeanStd(shape=())
         self.n_updates = 0
+        self._weights_version = 0
+        # Loading weights by hand must expire cached encodings too.
+        self.register_load_state_dict_post_hook(lambda module, keys: module._bump_weights_version())
         self.optimizer: th.optim.Optimizer
+
+    def _bump_weights_version(self) -> None:
+        self._weights_version += 1
 
     def _setup_optimizer(self) -> None:
         self.to(self.device)
@@ -106,24 +125,37 @@ class CuriosityModule(nn.Module, ABC):
         """The constructor arguments besides the spaces, enough to rebuild the module."""
 
     @abstractmethod
-    def prediction_error(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> th.Tensor:
+    def encode(self, images: th.Tensor) -> Encoding:
+        """What the module computes once per state, shared by every transition the state is part of.
+
+        :param images: network input, float (B, C, H, W) in [0, 1]
+        :return: a tuple of tensors with B rows each (AR4E: Conv2 trunk and phi; ICM: phi)
+        """
+
+    @abstractmethod
+    def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
         """Per-transition squared distance between predicted and actual next features.
 
-        :param images: network input of s_t, float (B, C, H, W)
-        :param actions: int64 actions a_t, shape (B,)
-        :param next_images: network input of s_t+1
+        :param encoded: :meth:`encode` of s_t
+        :param actions: int64 a_t, shape (B,)
+        :param next_encoded: :meth:`encode` of s_t+1
         :return: shape (B,)
         """
 
     @abstractmethod
-    def compute_loss(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> CuriosityLoss:
+    def compute_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
         """The module's loss on a batch, with gradients.
 
-        :param images: network input of s_t
-        :param actions: int64 actions a_t, shape (B,)
-        :param next_images: network input of s_t+1
+        :param encoded: :meth:`encode` of s_t
+        :param actions: int64 a_t, shape (B,)
+        :param next_encoded: :meth:`encode` of s_t+1
         :return: the loss and its parts
         """
+
+    @property
+    def weights_version(self) -> int:
+        """Changes whenever the weights do (a training step or a state load): cached encodings expire."""
+        return self._weights_version
 
     def reduce_features(self, squared: th.Tensor) -> th.Tensor:
         """Sum or mean of squared differences over the feature dimension.
@@ -133,22 +165,31 @@ class CuriosityModule(nn.Module, ABC):
         """
         return squared.sum(dim=1) if self.feature_reduction == "sum" else squared.mean(dim=1)
 
-    def as_tensors(
-        self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray
-    ) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        """Batched VecEnv arrays as network inputs on the module's device.
+    def action_tensor(self, actions: np.ndarray) -> th.Tensor:
+        """VecEnv actions as int64 on the module's device, checked against the action space.
 
-        :param observations: s_t, shape (B, *observation_shape)
-        :param actions: a_t, shape (B,) or (B, 1)
-        :param next_observations: s_t+1, shape (B, *observation_shape)
-        :return: images, int64 actions, next images
+        :param actions: shape (B,) or (B, 1)
+        :return: shape (B,)
         """
-        action_tensor = th.as_tensor(np.asarray(actions), device=self.device).long().reshape(-1)
-        if action_tensor.numel() and (action_tensor.min() < 0 or action_tensor.max() >= self.n_actions):
-            raise ValueError(f"actions must lie in [0, {self.n_actions}), got {np.asarray(actions).ravel()[:8]}...")
-        images = self.layout.to_tensor(observations, self.device)
-        next_images = self.layout.to_tensor(next_observations, self.device)
-        return images, action_tensor, next_images
+        tensor = th.as_tensor(np.asarray(actions), device=self.device).long().reshape(-1)
+        if tensor.numel() and (tensor.min() < 0 or tensor.max() >= self.n_actions):
+            raise ValueError(f"actions must lie in [0, {self.n_actions}), got {np.asarray(actions).ravel()[:8]}")
+        return tensor
+
+    def encode_observations(self, observations: np.ndarray) -> Encoding:
+        """:meth:`encode` of frames as the VecEnv gives them (uint8 stays uint8 until it is on the device).
+
+        :param observations: shape (B, *observation_shape)
+        :return: the encoding
+        """
+        return self.encode(self.layout.to_tensor(observations, self.device))
+
+    def _encode_transitions(
+        self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray
+    ) -> tuple[Encoding, th.Tensor, Encoding]:
+        batch = len(observations)
+        encoded = self.encode_observations(np.concatenate([observations, next_observations]))
+        return select(encoded, slice(None, batch)), self.action_tensor(actions), select(encoded, slice(batch, None))
 
     def intrinsic_reward(
         self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray
@@ -161,16 +202,16 @@ class CuriosityModule(nn.Module, ABC):
         :return: float32 array of shape (B,)
         """
         with th.inference_mode():
-            error = self.prediction_error(*self.as_tensors(observations, actions, next_observations))
-        reward = self.eta * error.float().cpu().numpy()
-        return self.postprocess_reward(reward)
+            error = self.prediction_error(*self._encode_transitions(observations, actions, next_observations))
+        return self.reward_from_error(error)
 
-    def postprocess_reward(self, reward: np.ndarray) -> np.ndarray:
-        """Optional normalisation by a running std, then optional clipping.
+    def reward_from_error(self, error: th.Tensor) -> np.ndarray:
+        """eta times the prediction error, then the optional normalisation and clipping.
 
-        :param reward: eta-scaled rewards, shape (B,)
+        :param error: :meth:`prediction_error`, shape (B,)
         :return: float32 rewards, shape (B,)
         """
+        reward = self.eta * error.float().cpu().numpy()
         if self.normalize_reward:
             self.reward_rms.update(reward.astype(np.float64))
             reward = reward / np.sqrt(self.reward_rms.var + 1e-8)
@@ -188,28 +229,48 @@ class CuriosityModule(nn.Module, ABC):
             ``inverse_accuracy``
         """
         with th.no_grad():
-            return self.compute_loss(*self.as_tensors(observations, actions, next_observations)).as_floats()
+            return self.compute_loss(*self._encode_transitions(observations, actions, next_observations)).as_floats()
 
     def train_step(
         self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray
     ) -> dict[str, float]:
-        """One Adam step on a batch of transitions.
-
-        A non-finite loss or gradient raises ``FloatingPointError`` before the step, so the weights stay as
-        they were before the bad batch.
+        """One Adam step on a batch of transitions (see :meth:`train_step_on_frames`).
 
         :param observations: s_t, shape (B, *observation_shape)
         :param actions: a_t, shape (B,)
         :param next_observations: s_t+1
         :return: the loss parts before the step, as in :meth:`loss`
         """
+        batch = np.arange(len(observations))
+        frames = np.concatenate([observations, next_observations])
+        return self.train_step_on_frames(frames, actions, batch, batch + len(observations))
+
+    def train_step_on_frames(
+        self, frames: np.ndarray, actions: np.ndarray, observation_rows: np.ndarray, next_observation_rows: np.ndarray
+    ) -> dict[str, float]:
+        """One Adam step on transitions given as rows of a frame store: each distinct frame is encoded once,
+        however many transitions it is part of (in a rollout, s_t+1 of one step is s_t of the next).
+
+        A non-finite loss or gradient raises ``FloatingPointError`` before the step, so the weights stay as
+        they were before the bad batch.
+
+        :param frames: distinct frames, shape (n_frames, *observation_shape)
+        :param actions: a_t, shape (B,)
+        :param observation_rows: row of ``frames`` holding s_t, shape (B,)
+        :param next_observation_rows: row of ``frames`` holding s_t+1, shape (B,)
+        :return: the loss parts before the step, as in :meth:`loss`
+        """
         self.train()
-        loss = self.compute_loss(*self.as_tensors(observations, actions, next_observations))
+        encoded = self.encode_observations(frames)
+        rows, next_rows = (th.as_tensor(r, device=self.device) for r in (observation_rows, next_observation_rows))
+        loss = self.compute_loss(select(encoded, rows), self.action_tensor(actions), select(encoded, next_rows))
         self.optimizer.zero_grad(set_to_none=True)
-        if th.isfinite(loss.total):
+        finite = bool(th.isfinite(loss.total))
+        if finite:
             loss.total.backward()
             grad_norm = nn.utils.clip_grad_norm_(self.parameters(), self.max_grad_norm or float("inf"))
-        if not th.isfinite(loss.total) or not th.isfinite(grad_norm):
+            finite = bool(th.isfinite(grad_norm))
+        if not finite:
             self.optimizer.zero_grad(set_to_none=True)
             parts = ", ".join(f"{k}={v:.4g}" for k, v in loss.as_floats().items())
             raise FloatingPointError(
@@ -218,6 +279,7 @@ class CuriosityModule(nn.Module, ABC):
             )
         self.optimizer.step()
         self.n_updates += 1
+        self._weights_version += 1
         return loss.as_floats()
 
     def parameter_counts(self) -> dict[str, int]:

@@ -9,7 +9,7 @@ import torch.nn.functional as F
 from gymnasium import spaces
 from torch import nn
 
-from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule
+from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule, Encoding
 from sb3_ar4e.networks import UniverseHead, inverse_model
 
 
@@ -76,21 +76,23 @@ class ICMModule(CuriosityModule):
         names += ("normalize_reward", "max_grad_norm", "detach_target")
         return {name: getattr(self, name) for name in names}
 
-    def _forward_error(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> tuple[th.Tensor, ...]:
-        phi, phi_next = self.encoder(th.cat([images, next_images])).split(len(actions))
-        one_hot = F.one_hot(actions, self.n_actions).float()
-        prediction = self.forward_model(th.cat([phi, one_hot], dim=1))
-        target = phi_next.detach() if self.detach_target else phi_next
-        error = 0.5 * self.reduce_features((prediction - target) ** 2)
-        return error, phi, phi_next
+    def encode(self, images: th.Tensor) -> Encoding:
+        """phi(s), the universe-head features.
 
-    def prediction_error(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> th.Tensor:
-        return self._forward_error(images, actions, next_images)[0]
+        :param images: network input, float (B, C, H, W)
+        :return: (phi (B, phi_dim),)
+        """
+        return (self.encoder(images),)
 
-    def compute_loss(self, images: th.Tensor, actions: th.Tensor, next_images: th.Tensor) -> CuriosityLoss:
-        error, phi, phi_next = self._forward_error(images, actions, next_images)
-        forward = error.mean()
-        logits = self.inverse_model(th.cat([phi, phi_next], dim=1))
+    def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
+        one_hot = F.one_hot(actions, self.n_actions).to(encoded[0].dtype)
+        prediction = self.forward_model(th.cat([encoded[0], one_hot], dim=1))
+        target = next_encoded[0].detach() if self.detach_target else next_encoded[0]
+        return 0.5 * self.reduce_features((prediction - target) ** 2)
+
+    def compute_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
+        forward = self.prediction_error(encoded, actions, next_encoded).mean()
+        logits = self.inverse_model(th.cat([encoded[0], next_encoded[0]], dim=1))
         inverse = F.cross_entropy(logits, actions)
         accuracy = (logits.argmax(dim=1) == actions).float().mean()
         total = self.loss_scale * ((1.0 - self.beta) * inverse + self.beta * forward)

@@ -5,7 +5,7 @@ import pytest
 import torch as th
 from gymnasium import spaces
 
-from sb3_ar4e import LOSS_ROWS, AR4EModule
+from sb3_ar4e import LOSS_ROWS, AR4EModule, ICMModule
 from sb3_ar4e.curiosity import CuriosityModule
 
 OBS = spaces.Box(0, 255, (1, 42, 42), np.uint8)
@@ -186,3 +186,20 @@ def test_bad_noop_and_actions():
     obs, _, next_obs = batch(2)
     with pytest.raises(ValueError, match="actions must lie in"):
         AR4EModule(OBS, ACTIONS).intrinsic_reward(obs, np.array([0, 7]), next_obs)
+
+
+@pytest.mark.parametrize("module_class", [AR4EModule, ICMModule])
+def test_training_on_distinct_frames_equals_training_on_materialised_transitions(module_class):
+    obs, actions, next_obs = batch(8)
+    next_obs[:7] = obs[1:]  # a rollout: s_t+1 of one step is s_t of the next
+    plain, frames = module_class(OBS, ACTIONS), module_class(OBS, ACTIONS)
+    frames.load_state_dict(plain.state_dict())
+    store = np.concatenate([obs, next_obs[7:]])  # 9 distinct frames for 8 transitions
+    th.manual_seed(1)
+    plain_parts = plain.train_step(obs, actions, next_obs)
+    th.manual_seed(1)
+    frame_parts = frames.train_step_on_frames(store, actions, np.arange(8), np.arange(1, 9))
+    for name, value in plain_parts.items():
+        assert frame_parts[name] == pytest.approx(value, rel=1e-4, abs=1e-7), name
+    for a, b in zip(plain.parameters(), frames.parameters(), strict=True):
+        th.testing.assert_close(a, b, rtol=1e-4, atol=1e-6)

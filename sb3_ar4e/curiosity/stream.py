@@ -1,0 +1,57 @@
+"""Intrinsic rewards of a VecEnv's consecutive steps, encoding each frame once."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch as th
+
+from sb3_ar4e.curiosity.base import CuriosityModule, Encoding
+
+
+class IntrinsicRewardStream:
+    """Gives the same rewards as ``module.intrinsic_reward`` step after step, but keeps the encoding of
+    s_t+1 computed for this step's reward as the encoding of the next step's s_t. Only where an episode
+    ended (s_t+1 is the terminal frame, the next s_t a reset frame) or after the module's weights changed
+    is a frame encoded again.
+
+    :param module: the curiosity module
+    """
+
+    def __init__(self, module: CuriosityModule) -> None:
+        self.module = module
+        self._encoded: Encoding | None = None
+        self._version = -1
+
+    def reset(self) -> None:
+        """Forget the cached encoding (call when the VecEnv is reset)."""
+        self._encoded = None
+
+    def step(
+        self,
+        observations: np.ndarray,
+        actions: np.ndarray,
+        next_observations: np.ndarray,
+        new_observations: np.ndarray,
+        done_rows: np.ndarray,
+    ) -> np.ndarray:
+        """Rewards of one VecEnv step.
+
+        :param observations: s_t of every env
+        :param actions: a_t
+        :param next_observations: s_t+1 (terminal frames where an episode ended)
+        :param new_observations: what the VecEnv returned, the next step's s_t
+        :param done_rows: indices of the envs whose episode ended
+        :return: float32 rewards, shape (n_envs,)
+        """
+        module = self.module
+        with th.inference_mode():
+            if self._encoded is None or self._version != module.weights_version:
+                self._encoded = module.encode_observations(observations)
+            next_encoded = module.encode_observations(next_observations)
+            error = module.prediction_error(self._encoded, module.action_tensor(actions), next_encoded)
+            if len(done_rows):
+                rows = th.as_tensor(done_rows, device=module.device)
+                reset_encoded = module.encode_observations(new_observations[done_rows])
+                next_encoded = tuple(t.index_copy(0, rows, r) for t, r in zip(next_encoded, reset_encoded, strict=True))
+        self._encoded, self._version = next_encoded, module.weights_version
+        return module.reward_from_error(error)
