@@ -6,7 +6,7 @@ sb3-contrib's :class:`RecurrentActorCriticPolicy` either gives the critic its ow
 with ``shared_lstm=True`` (one LSTM, no critic layer) and override the methods that would detach.
 
 They also replace the per-time-step loop of the sequence evaluation by full-sequence LSTM calls on the
-segments between episode starts.
+segments between episode starts (:mod:`sb3_ar4e.recurrent_a2c.sequences`).
 """
 
 from __future__ import annotations
@@ -26,6 +26,7 @@ from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
 from sb3_ar4e.networks import UniverseHeadExtractor
+from sb3_ar4e.recurrent_a2c.sequences import lstm_sequences
 
 NetArch = Sequence[int] | dict[str, list[int]] | None
 
@@ -127,11 +128,8 @@ class SharedLstmActorCriticPolicy(RecurrentActorCriticPolicy):
         episode_starts: th.Tensor,
         lstm: nn.LSTM,
     ) -> tuple[th.Tensor, tuple[th.Tensor, th.Tensor]]:
-        """Run the LSTM over ``n_seq`` sequences, zeroing each sequence's state where its episode starts.
-
-        The time axis is cut before every step where any sequence starts an episode; each segment is one
-        full-sequence LSTM call (no reset can occur inside it), so the Python loop runs once per such
-        step instead of once per time step.
+        """sb3-contrib's hook for the LSTM pass (``get_distribution`` calls it too), here without its
+        per-time-step loop: see :func:`~sb3_ar4e.recurrent_a2c.sequences.lstm_sequences`.
 
         :param features: features in sequence-major order, shape (n_seq * seq_len, features_dim)
         :param lstm_states: hidden and cell states before the first step, each (n_layers, n_seq, hidden)
@@ -139,22 +137,7 @@ class SharedLstmActorCriticPolicy(RecurrentActorCriticPolicy):
         :param lstm: the LSTM
         :return: LSTM outputs in the order of ``features``, and the states after the last step
         """
-        n_seq = lstm_states[0].shape[1]
-        features_sequence = features.reshape((n_seq, -1, lstm.input_size)).swapaxes(0, 1)
-        episode_starts = episode_starts.reshape((n_seq, -1)).swapaxes(0, 1)
-        seq_len = features_sequence.shape[0]
-        reset_steps = th.nonzero(episode_starts[1:].any(dim=1)).flatten().add(1).tolist()
-        boundaries = [0, *reset_steps, seq_len]
-
-        hidden, cell = lstm_states
-        outputs = []
-        for start, end in zip(boundaries[:-1], boundaries[1:], strict=True):
-            keep = (1.0 - episode_starts[start]).view(1, n_seq, 1)
-            output, (hidden, cell) = lstm(features_sequence[start:end], (keep * hidden, keep * cell))
-            outputs.append(output)
-        # (seq_len, n_seq, hidden) -> (n_seq * seq_len, hidden), back to the input's order
-        lstm_output = th.cat(outputs).transpose(0, 1).flatten(start_dim=0, end_dim=1)
-        return lstm_output, (hidden, cell)
+        return lstm_sequences(features, lstm_states, episode_starts, lstm)
 
     def _latents(
         self, obs: th.Tensor, lstm_states: tuple[th.Tensor, th.Tensor], episode_starts: th.Tensor

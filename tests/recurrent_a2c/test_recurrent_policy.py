@@ -74,16 +74,18 @@ def test_rollout_states_are_shared_by_actor_and_critic(image_policy: CnnLstmPoli
     assert states.pi[0].abs().sum() > 0
 
 
-@pytest.mark.parametrize("start_probability", [0.0, 0.15, 1.0])
-def test_segmented_sequences_equal_contribs_per_step_loop(start_probability: float) -> None:
+@pytest.mark.parametrize(("seq_len", "start_probability"), [(13, 0.0), (13, 0.15), (13, 1.0), (1, 0.0), (1, 0.5)])
+def test_segmented_sequences_equal_contribs_per_step_loop(seq_len: int, start_probability: float) -> None:
     generator = th.Generator().manual_seed(0)
-    n_seq, seq_len, n_features = 5, 13, 7
+    n_seq, n_features = 5, 7
     lstm = nn.LSTM(n_features, 6, num_layers=2)
     features = th.randn(n_seq * seq_len, n_features, generator=generator)
     states = (th.randn(2, n_seq, 6, generator=generator), th.randn(2, n_seq, 6, generator=generator))
     starts = (th.rand(n_seq * seq_len, generator=generator) < start_probability).float()
-    if 0 < start_probability < 1:
+    if seq_len > 1 and 0 < start_probability < 1:
         assert 1 < starts.reshape(n_seq, seq_len)[:, 1:].any(dim=0).sum() < seq_len - 1
+    if seq_len == 1 and 0 < start_probability < 1:
+        assert 0 < starts.sum() < n_seq
 
     output, (hidden, cell) = MlpLstmPolicy._process_sequence(features, states, starts, lstm)
     reference, (ref_hidden, ref_cell) = RecurrentActorCriticPolicy._process_sequence(features, states, starts, lstm)
