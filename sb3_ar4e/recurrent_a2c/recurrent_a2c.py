@@ -19,15 +19,9 @@ from torch.nn import functional as F
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
+from sb3_ar4e.recurrent_a2c.validation import check_arguments, check_spaces
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
-
-SUPPORTED_OBSERVATION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
-SUPPORTED_ACTION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
-
-
-def _names(space_types: tuple[type[spaces.Space], ...]) -> str:
-    return ", ".join(space_type.__name__ for space_type in space_types)
 
 
 class RecurrentA2C(OnPolicyAlgorithm):
@@ -94,14 +88,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
         device: th.device | str = "auto",
         _init_setup_model: bool = True,
     ) -> None:
-        self._check_policy(policy)
-        if n_steps < 1:
-            raise ValueError(f"RecurrentA2C needs n_steps >= 1 (steps per env in a rollout), got {n_steps}")
         rollout_buffer_class = rollout_buffer_class or RecurrentSequenceRolloutBuffer
-        if not issubclass(rollout_buffer_class, RecurrentSequenceRolloutBuffer):
-            raise ValueError(
-                f"RecurrentA2C needs a RecurrentSequenceRolloutBuffer subclass, got {rollout_buffer_class}"
-            )
+        check_arguments(policy, self.policy_aliases, n_steps, rollout_buffer_class)
         super().__init__(
             policy,
             env,
@@ -123,35 +111,15 @@ class RecurrentA2C(OnPolicyAlgorithm):
             seed=seed,
             device=device,
             _init_setup_model=False,
-            # checked below with a ValueError rather than SB3's assert
+            # checked by check_spaces with a ValueError rather than SB3's assert
             supported_action_spaces=None,
         )
         if self.env is not None:
-            self._check_spaces(self.observation_space, self.action_space)
+            check_spaces(self.observation_space, self.action_space)
         self.normalize_advantage = normalize_advantage
         self._last_lstm_states: RNNStates | None = None
         if _init_setup_model:
             self._setup_model()
-
-    def _check_policy(self, policy: str | type[BasePolicy]) -> None:
-        expected = f"one of {sorted(self.policy_aliases)} or a RecurrentActorCriticPolicy subclass"
-        if isinstance(policy, str):
-            if policy not in self.policy_aliases:
-                raise ValueError(f"RecurrentA2C needs a recurrent policy: {expected}; got {policy!r}")
-        elif not (isinstance(policy, type) and issubclass(policy, RecurrentActorCriticPolicy)):
-            raise ValueError(f"RecurrentA2C needs a recurrent policy: {expected}; got {policy!r}")
-
-    @staticmethod
-    def _check_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> None:
-        if not isinstance(observation_space, SUPPORTED_OBSERVATION_SPACES):
-            raise ValueError(
-                f"RecurrentA2C supports {_names(SUPPORTED_OBSERVATION_SPACES)} observation spaces, "
-                f"got {observation_space}"
-            )
-        if not isinstance(action_space, SUPPORTED_ACTION_SPACES):
-            raise ValueError(
-                f"RecurrentA2C supports {_names(SUPPORTED_ACTION_SPACES)} action spaces, got {action_space}"
-            )
 
     def _setup_model(self) -> None:
         super()._setup_model()
@@ -218,25 +186,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
             if isinstance(self.action_space, spaces.Discrete):
                 actions = actions.reshape(-1, 1)
 
-            # a time-limit truncation is not a terminal state: bootstrap with the value of the true last
-            # observation, read with the LSTM state that observation would have had
-            truncated = [
-                idx
-                for idx, done in enumerate(dones)
-                if done
-                and infos[idx].get("terminal_observation") is not None
-                and infos[idx].get("TimeLimit.truncated", False)
-            ]
-            if truncated:
-                terminal_obs = np.stack([infos[idx]["terminal_observation"] for idx in truncated])
-                terminal_states = tuple(state[:, truncated].contiguous() for state in lstm_states.vf)
-                with th.no_grad():
-                    terminal_values = self.policy.predict_values(
-                        self.policy.obs_to_tensor(terminal_obs)[0],
-                        terminal_states,  # type: ignore[arg-type]
-                        th.zeros(len(truncated), device=self.device),
-                    )
-                rewards[truncated] += self.gamma * terminal_values.flatten().cpu().numpy()
+            self._bootstrap_truncations(rewards, dones, infos, lstm_states)
 
             rollout_buffer.add(
                 self._last_obs,  # type: ignore[arg-type]
@@ -263,6 +213,34 @@ class RecurrentA2C(OnPolicyAlgorithm):
         callback.update_locals(locals())
         callback.on_rollout_end()
         return True
+
+    def _bootstrap_truncations(
+        self, rewards: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]], lstm_states: RNNStates
+    ) -> None:
+        """Add ``gamma * V(true last observation)`` to the reward of every time-limit truncation (SB3 does
+        the same for feed-forward policies), reading the value with the LSTM state after the step.
+
+        :param rewards: rewards of the step, changed in place
+        :param dones: episode ends of the step
+        :param infos: infos of the step
+        :param lstm_states: LSTM states after the step
+        """
+        truncated = [
+            idx
+            for idx, done in enumerate(dones)
+            if done and infos[idx].get("terminal_observation") is not None and infos[idx].get("TimeLimit.truncated")
+        ]
+        if not truncated:
+            return
+        terminal_obs = np.stack([infos[idx]["terminal_observation"] for idx in truncated])
+        terminal_states = tuple(state[:, truncated] for state in lstm_states.vf)
+        with th.no_grad():
+            terminal_values = self.policy.predict_values(
+                self.policy.obs_to_tensor(terminal_obs)[0],
+                terminal_states,  # type: ignore[arg-type]
+                th.zeros(len(truncated), device=self.device),
+            )
+        rewards[truncated] += self.gamma * terminal_values.flatten().cpu().numpy()
 
     def train(self) -> None:
         """One gradient step on the whole rollout, replayed as ``n_envs`` sequences from the LSTM states

@@ -4,7 +4,9 @@ were during the rollout."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch as th
+from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 from sb3_contrib.common.recurrent.type_aliases import RNNStates
 
 from sb3_ar4e import RecurrentA2C
@@ -14,9 +16,9 @@ from .recurrent_a2c_helpers import EpisodeClockEnv, collect_rollout
 EPISODE_LENGTHS = (3, 5)
 
 
-def clock_model(make_vec_env, n_steps: int) -> RecurrentA2C:
+def clock_model(make_vec_env, n_steps: int, policy: str | type = "MlpLstmPolicy") -> RecurrentA2C:
     venv = make_vec_env([lambda length=length: EpisodeClockEnv(length) for length in EPISODE_LENGTHS])
-    return RecurrentA2C("MlpLstmPolicy", venv, n_steps=n_steps, policy_kwargs=dict(lstm_hidden_size=8), seed=0)
+    return RecurrentA2C(policy, venv, n_steps=n_steps, policy_kwargs=dict(lstm_hidden_size=8), seed=0)
 
 
 def replayed_values(model: RecurrentA2C, lstm_states: RNNStates | None = None) -> np.ndarray:
@@ -54,10 +56,14 @@ def test_hidden_states_reset_exactly_at_episode_starts(make_vec_env) -> None:
         assert len(np.unique(buffer.values[:length, env].round(6))) == length
 
 
-def test_train_replays_the_rollouts_hidden_states(make_vec_env) -> None:
-    model = clock_model(make_vec_env, n_steps=12)
+# sb3-contrib's own policy, with its separate critic LSTM and states, works too
+@pytest.mark.parametrize("policy", ["MlpLstmPolicy", RecurrentActorCriticPolicy])
+def test_train_replays_the_rollouts_hidden_states(make_vec_env, policy: str | type) -> None:
+    model = clock_model(make_vec_env, n_steps=12, policy=policy)
     collect_rollout(model)
     np.testing.assert_allclose(replayed_values(model), model.rollout_buffer.values, rtol=1e-5, atol=1e-6)
+    model.train()
+    assert model._n_updates == 1
 
 
 def test_hidden_states_are_carried_across_rollouts(make_vec_env) -> None:

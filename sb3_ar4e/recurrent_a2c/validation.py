@@ -1,0 +1,49 @@
+"""Checks of RecurrentA2C's arguments, with errors that name what was expected."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from gymnasium import spaces
+from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+
+from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
+
+SUPPORTED_OBSERVATION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
+SUPPORTED_ACTION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
+
+
+def _names(space_types: tuple[type[spaces.Space], ...]) -> str:
+    return ", ".join(space_type.__name__ for space_type in space_types)
+
+
+def check_arguments(policy: Any, policy_aliases: dict[str, Any], n_steps: int, rollout_buffer_class: type) -> None:
+    """Raise a ValueError for a non-recurrent policy, ``n_steps < 1`` or a foreign rollout buffer class.
+
+    :param policy: a policy name or class
+    :param policy_aliases: the accepted policy names
+    :param n_steps: steps per env in a rollout
+    :param rollout_buffer_class: the rollout buffer class
+    """
+    expected = f"one of {sorted(policy_aliases)} or a RecurrentActorCriticPolicy subclass"
+    is_recurrent_class = isinstance(policy, type) and issubclass(policy, RecurrentActorCriticPolicy)
+    if not (policy in policy_aliases if isinstance(policy, str) else is_recurrent_class):
+        raise ValueError(f"RecurrentA2C needs a recurrent policy: {expected}; got {policy!r}")
+    if n_steps < 1:
+        raise ValueError(f"RecurrentA2C needs n_steps >= 1 (steps per env in a rollout), got {n_steps}")
+    if not issubclass(rollout_buffer_class, RecurrentSequenceRolloutBuffer):
+        raise ValueError(f"RecurrentA2C needs a RecurrentSequenceRolloutBuffer subclass, got {rollout_buffer_class}")
+
+
+def check_spaces(observation_space: spaces.Space, action_space: spaces.Space) -> None:
+    """Raise a ValueError for an observation or action space RecurrentA2C does not support (e.g. Dict).
+
+    :param observation_space: the env's observation space
+    :param action_space: the env's action space
+    """
+    if not isinstance(observation_space, SUPPORTED_OBSERVATION_SPACES):
+        raise ValueError(
+            f"RecurrentA2C supports {_names(SUPPORTED_OBSERVATION_SPACES)} observation spaces, got {observation_space}"
+        )
+    if not isinstance(action_space, SUPPORTED_ACTION_SPACES):
+        raise ValueError(f"RecurrentA2C supports {_names(SUPPORTED_ACTION_SPACES)} action spaces, got {action_space}")
