@@ -1,0 +1,125 @@
+"""Build what a :class:`TrainConfig` describes: the MyWayHome VecEnv, the curiosity module and the agent."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+from sb3_contrib import RecurrentPPO
+from stable_baselines3 import A2C, PPO
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.vec_env import VecEnv
+
+from sb3_ar4e.curiosity import AR4EModule, CuriosityModule, ICMModule
+from sb3_ar4e.envs import make_my_way_home_vec_env
+from sb3_ar4e.experiments.config import TrainConfig
+from sb3_ar4e.networks import UniverseHeadExtractor
+from sb3_ar4e.recurrent_a2c import RecurrentA2C
+
+#: algorithm name -> (class, policy name)
+ALGORITHM_CLASSES: dict[str, tuple[type[BaseAlgorithm], str]] = {
+    "recurrent_a2c": (RecurrentA2C, "CnnLstmPolicy"),
+    "a2c": (A2C, "CnnPolicy"),
+    "ppo": (PPO, "CnnPolicy"),
+    "recurrent_ppo": (RecurrentPPO, "CnnLstmPolicy"),
+}
+
+
+def algorithm_class(algo: str) -> type[BaseAlgorithm]:
+    """:param algo: a name of :data:`ALGORITHM_CLASSES`
+    :return: the SB3 algorithm class"""
+    return ALGORITHM_CLASSES[algo][0]
+
+
+def make_env(
+    config: TrainConfig,
+    setting: str | None = None,
+    n_envs: int | None = None,
+    seed: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+) -> VecEnv:
+    """The Monitor-wrapped MyWayHome VecEnv of a run (no curiosity wrapper).
+
+    :param config: the run's config
+    :param setting: another setting than the run's (evaluation)
+    :param n_envs: another number of envs than the run's
+    :param seed: reset seed of env 0 (env i gets seed + i); default the run's seed
+    :param env_kwargs: entries that replace the run's ``env_kwargs``
+    """
+    return make_my_way_home_vec_env(
+        setting or config.setting,
+        n_envs=n_envs or config.n_envs,
+        seed=config.seed if seed is None else seed,
+        env_kwargs={**config.env_kwargs, **(env_kwargs or {})},
+    )
+
+
+def make_curiosity_module(config: TrainConfig, venv: VecEnv) -> CuriosityModule | None:
+    """The curiosity module of a run, built for the env's spaces; None for method ``none``.
+
+    :param config: the run's config (resolved or not)
+    :param venv: the training VecEnv
+    """
+    config = config.resolved()
+    if not config.curiosity:
+        return None
+    common = {
+        "eta": config.eta,
+        "beta": config.beta,
+        "learning_rate": config.curiosity_learning_rate,
+        "device": config.device,
+        **config.curiosity_kwargs,
+    }
+    if config.method == "icm":
+        return ICMModule(venv.observation_space, venv.action_space, **common)
+    noop_action = venv.get_attr("noop_action", indices=[0])[0]
+    return AR4EModule(
+        venv.observation_space,
+        venv.action_space,
+        noop_action=noop_action,
+        gamma=config.triplet_gamma,
+        margin=config.margin,
+        losses=config.losses,
+        **common,
+    )
+
+
+def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
+    """Keyword arguments of the run's algorithm class: the A3C values of the config, the universe head as
+    the policy's CNN, Adam for A2C, one minibatch per rollout for PPO, then ``config.algo_kwargs``.
+
+    :param config: the run's config
+    """
+    kwargs: dict[str, Any] = {
+        "learning_rate": config.learning_rate,
+        "n_steps": config.n_steps,
+        "gamma": config.gamma,
+        "gae_lambda": config.gae_lambda,
+        "ent_coef": config.ent_coef,
+        "vf_coef": config.vf_coef,
+        "max_grad_norm": config.max_grad_norm,
+        "seed": config.seed,
+        "device": config.device,
+    }
+    policy_kwargs: dict[str, Any] = {"features_extractor_class": UniverseHeadExtractor}
+    if config.algo in ("recurrent_a2c", "recurrent_ppo"):
+        policy_kwargs["lstm_hidden_size"] = config.lstm_hidden_size
+    if config.algo in ("a2c", "ppo", "recurrent_ppo"):
+        policy_kwargs["optimizer_class"] = th.optim.Adam
+    if config.algo == "a2c":
+        kwargs["use_rms_prop"] = False  # the paper's Adam, not SB3's RMSprop default
+    if config.algo in ("ppo", "recurrent_ppo"):
+        kwargs["batch_size"] = config.n_steps * config.n_envs
+    kwargs.update(config.algo_kwargs)
+    kwargs["policy_kwargs"] = {**policy_kwargs, **kwargs.get("policy_kwargs", {})}
+    return kwargs
+
+
+def make_model(config: TrainConfig, env: VecEnv) -> BaseAlgorithm:
+    """A new agent of the run's algorithm on ``env``.
+
+    :param config: the run's config
+    :param env: the training env, curiosity wrapper included
+    """
+    algo_class, policy = ALGORITHM_CLASSES[config.algo]
+    return algo_class(policy, env, **algorithm_kwargs(config))

@@ -1,0 +1,271 @@
+"""TrainConfig: every setting of one training run, with the paper's values as defaults where it gives them."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from sb3_ar4e.curiosity import LOSS_ROWS, parse_loss_row
+from sb3_ar4e.envs import normalize_setting
+
+#: ``none`` is the paper's A3C row: the same agent without curiosity.
+METHODS: tuple[str, ...] = ("ar4e", "icm", "none")
+ALGORITHMS: tuple[str, ...] = ("recurrent_a2c", "a2c", "ppo", "recurrent_ppo")
+DEFAULT_LOSSES = "L_F+L_I"
+
+#: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
+#: reference implementation (beta 0.2, eta 0.01).
+METHOD_DEFAULTS: dict[str, dict[str, float]] = {
+    "ar4e": {"beta": 0.4, "eta": 10.0, "eta_finetune": 1.0},
+    "icm": {"beta": 0.2, "eta": 0.01, "eta_finetune": 0.01},
+}
+
+#: Fields a resumed run may change: they alter how long or where it runs, not what it learns.
+RESUMABLE_FIELDS: frozenset[str] = frozenset(
+    {
+        "total_timesteps",
+        "device",
+        "checkpoint_freq",
+        "keep_checkpoints",
+        "position_interval",
+        "stats_window",
+        "log_interval",
+        "torch_threads",
+        "logdir",
+    }
+)
+
+
+class ConfigMismatchError(ValueError):
+    """A run is resumed with a config that differs from the one it was made with.
+
+    :param differences: field -> (the run's value, the requested value)
+    :param run_dir: the run being resumed
+    """
+
+    def __init__(self, differences: dict[str, tuple[Any, Any]], run_dir: str | Path) -> None:
+        self.differences = differences
+        lines = "\n".join(f"  {name}: run has {old!r}, requested {new!r}" for name, (old, new) in differences.items())
+        super().__init__(
+            f"cannot resume {run_dir}: its config differs in {len(differences)} field(s):\n{lines}\n"
+            f"Only {', '.join(sorted(RESUMABLE_FIELDS))} may change on a resume; start a new run for the rest."
+        )
+
+
+def _choice(value: str, valid: tuple[str, ...], what: str) -> str:
+    key = str(value).strip().lower().replace("-", "_")
+    if key not in valid:
+        raise ValueError(f"unknown {what} {value!r}; valid: {', '.join(valid)}")
+    return key
+
+
+def canonical_loss_row(losses: str) -> str:
+    """The Table III row name as ``LOSS_ROWS`` spells it (e.g. ``"l_f1 + l_i"`` -> ``"L_F1+L_I"``).
+
+    :param losses: a row name, case and spaces ignored
+    :raises ValueError: listing the valid rows
+    """
+    parse_loss_row(losses)
+    key = losses.replace(" ", "").lower()
+    return next(name for name in LOSS_ROWS if name.lower() == key)
+
+
+@dataclass
+class TrainConfig:
+    """One training run. Defaults are the paper's (Oh & Cavallaro, V.A-V.B; A3C's reference for the agent)
+    except the budget and worker count, which fit a laptop: the paper trains 20M steps with 16 workers.
+
+    :param method: ``"ar4e"``, ``"icm"`` or ``"none"`` (no curiosity: the paper's A3C row)
+    :param setting: MyWayHome reward setting, ``"dense"``, ``"sparse"`` or ``"very_sparse"``
+    :param algo: ``"recurrent_a2c"`` (the paper's A3C, run synchronously), ``"a2c"``, ``"ppo"`` or
+        ``"recurrent_ppo"``
+    :param total_timesteps: env steps over all envs (paper: 20M)
+    :param n_envs: envs stepped together (paper: 16 asynchronous workers)
+    :param seed: seed of the networks, the action sampling and the envs
+    :param device: torch device of the policy and the curiosity module ("auto": CUDA when available)
+    :param losses: AR4E's Table III row: ``"L_F+L_I"`` (full AR4E), ``"L_F1+L_I"``, ``"L_F2+L_I"``, ``"L_F"``,
+        ``"L_I"``
+    :param intrinsic_only: reward the agent with r_i only (Table II's self-supervised pre-training)
+    :param init_from: a run directory or checkpoint to start the policy and curiosity module from (Table II's
+        fine-tuning)
+    :param eta: intrinsic reward scale; None: the method's paper value (AR4E 10, or 1 with ``init_from``;
+        ICM 0.01)
+    :param beta: forward vs inverse loss weight; None: the method's value (AR4E 0.4, ICM 0.2)
+    :param triplet_gamma: AR4E's gamma, the weight of the triplet loss L_F2 in L_F (paper: 1.0)
+    :param margin: AR4E's triplet margin m (paper: 3e-5)
+    :param curiosity_learning_rate: Adam learning rate of the curiosity module (paper: 1e-4)
+    :param curiosity_epochs: passes of the module over each rollout
+    :param curiosity_batch_size: transitions per module update; None: the whole rollout in one step
+    :param curiosity_kwargs: further keyword arguments of the module class (e.g. ``reward_clip``)
+    :param learning_rate: Adam learning rate of the policy (paper: 1e-4)
+    :param n_steps: steps per env in a rollout, and the BPTT length (A3C: 20)
+    :param gamma: discount factor (A3C: 0.99)
+    :param gae_lambda: GAE lambda (A3C: 1.0, n-step returns)
+    :param ent_coef: entropy coefficient (A3C: 0.01)
+    :param vf_coef: value loss coefficient (A3C: 0.5)
+    :param max_grad_norm: gradient norm clip (A3C: 40)
+    :param lstm_hidden_size: LSTM units of the recurrent policies (paper: 256)
+    :param algo_kwargs: further keyword arguments of the algorithm class (e.g. PPO's ``n_epochs``)
+    :param env_kwargs: keyword arguments of ``MyWayHomeEnv`` (defaults: action repeat 4, 2100-tic episodes)
+    :param checkpoint_freq: env steps between checkpoints (one is also written at the end and on Ctrl-C)
+    :param keep_checkpoints: checkpoints kept on disk, newest first
+    :param position_interval: record every env's position every this many vec-env steps (exploration map)
+    :param stats_window: episodes in the recent success ratio and return of progress and reports
+    :param log_interval: rollouts between two TensorBoard writes
+    :param torch_threads: torch CPU threads (1: ViZDoom's engine processes need the other cores)
+    :param logdir: parent folder of run directories
+    """
+
+    method: str = "ar4e"
+    setting: str = "dense"
+    algo: str = "recurrent_a2c"
+    total_timesteps: int = 20_000
+    n_envs: int = 8
+    seed: int = 0
+    device: str = "auto"
+    losses: str = DEFAULT_LOSSES
+    intrinsic_only: bool = False
+    init_from: str | None = None
+    eta: float | None = None
+    beta: float | None = None
+    triplet_gamma: float = 1.0
+    margin: float = 3e-5
+    curiosity_learning_rate: float = 1e-4
+    curiosity_epochs: int = 1
+    curiosity_batch_size: int | None = None
+    curiosity_kwargs: dict[str, Any] = field(default_factory=dict)
+    learning_rate: float = 1e-4
+    n_steps: int = 20
+    gamma: float = 0.99
+    gae_lambda: float = 1.0
+    ent_coef: float = 0.01
+    vf_coef: float = 0.5
+    max_grad_norm: float = 40.0
+    lstm_hidden_size: int = 256
+    algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    checkpoint_freq: int = 10_000
+    keep_checkpoints: int = 3
+    position_interval: int = 4
+    stats_window: int = 100
+    log_interval: int = 10
+    torch_threads: int = 1
+    logdir: str = "runs"
+
+    def __post_init__(self) -> None:
+        self.method = _choice(self.method, METHODS, "method")
+        self.algo = _choice(self.algo, ALGORITHMS, "algorithm")
+        self.setting = normalize_setting(self.setting)
+        self.losses = canonical_loss_row(self.losses)
+        if self.method != "ar4e" and self.losses != DEFAULT_LOSSES:
+            raise ValueError(f"losses={self.losses!r} picks a Table III row of AR4E; it needs method='ar4e'")
+        if self.method == "none" and self.intrinsic_only:
+            raise ValueError("intrinsic_only needs a curiosity method ('ar4e' or 'icm'): method 'none' has no r_i")
+        if self.method == "none" and (self.eta is not None or self.beta is not None):
+            raise ValueError("eta and beta set the curiosity module; method 'none' has none")
+        positive = ("n_envs", "n_steps", "checkpoint_freq", "keep_checkpoints", "position_interval", "stats_window")
+        for name in (*positive, "log_interval", "torch_threads", "curiosity_epochs"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)!r}")
+        if self.total_timesteps < 0:
+            raise ValueError(f"total_timesteps must be >= 0, got {self.total_timesteps}")
+        if "setting" in self.env_kwargs:
+            raise ValueError("give the setting as TrainConfig.setting, not in env_kwargs")
+        # JSON-normal dicts (tuples become lists), so a config read back from config.json compares equal
+        for name in ("curiosity_kwargs", "algo_kwargs", "env_kwargs"):
+            setattr(self, name, json.loads(json.dumps(getattr(self, name))))
+
+    @property
+    def curiosity(self) -> bool:
+        """Whether the run trains a curiosity module."""
+        return self.method != "none"
+
+    def resolved(self) -> TrainConfig:
+        """A copy with ``eta`` and ``beta`` filled in from the method's paper values.
+
+        :return: the copy (this config is unchanged)
+        """
+        if not self.curiosity:
+            return dataclasses.replace(self)
+        defaults = METHOD_DEFAULTS[self.method]
+        eta = self.eta if self.eta is not None else defaults["eta_finetune" if self.init_from else "eta"]
+        beta = self.beta if self.beta is not None else defaults["beta"]
+        return dataclasses.replace(self, eta=float(eta), beta=float(beta))
+
+    def run_name(self) -> str:
+        """The default run directory name, e.g. ``ar4e-dense-s0`` or ``ar4e-L_F1+L_I-sparse-s1``.
+
+        :return: method, non-default variants, setting and seed joined by dashes
+        """
+        parts = [self.method]
+        if self.algo != "recurrent_a2c":
+            parts.append(self.algo)
+        if self.losses != DEFAULT_LOSSES:
+            parts.append(self.losses)
+        if self.intrinsic_only:
+            parts.append("intrinsic")
+        if self.init_from:
+            parts.append("finetune")
+        return "-".join([*parts, self.setting, f"s{self.seed}"])
+
+    def label(self) -> str:
+        """The name of this run's method in plots, e.g. ``AR4E``, ``ICM``, ``A2C (no curiosity)``.
+
+        :return: a label shared by the runs that differ only in seed
+        """
+        algo = {"recurrent_a2c": "A2C", "a2c": "A2C-FF", "ppo": "PPO", "recurrent_ppo": "PPO"}[self.algo]
+        label = {"ar4e": "AR4E", "icm": "ICM", "none": f"{algo} (no curiosity)"}[self.method]
+        if self.curiosity and self.algo != "recurrent_a2c":
+            label += f" / {algo}"
+        if self.losses != DEFAULT_LOSSES:
+            label += f" [{self.losses}]"
+        if self.intrinsic_only:
+            label += ", r_i only"
+        if self.init_from:
+            label += ", fine-tuned"
+        return label
+
+    def to_dict(self) -> dict[str, Any]:
+        """:return: the fields as a JSON-ready dict"""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> TrainConfig:
+        """Rebuild a config; fields missing from ``values`` take their defaults.
+
+        :param values: a dict from :meth:`to_dict`
+        :raises ValueError: naming any key that is not a field
+        """
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - names)
+        if unknown:
+            raise ValueError(f"unknown TrainConfig field(s): {', '.join(unknown)}")
+        return cls(**values)
+
+    def to_json(self) -> str:
+        """:return: the config as indented JSON"""
+        return json.dumps(self.to_dict(), indent=2, sort_keys=False) + "\n"
+
+    def differences(self, other: TrainConfig, ignore: frozenset[str] = frozenset()) -> dict[str, tuple[Any, Any]]:
+        """Fields whose values differ between this config and ``other``.
+
+        :param other: the config to compare with
+        :param ignore: field names left out of the comparison
+        :return: field -> (this value, other value)
+        """
+        mine, theirs = self.to_dict(), other.to_dict()
+        return {name: (mine[name], theirs[name]) for name in mine if name not in ignore and mine[name] != theirs[name]}
+
+    def check_resumable(self, requested: TrainConfig, run_dir: str | Path) -> None:
+        """Raise unless ``requested`` differs from this (the run's) config only in :data:`RESUMABLE_FIELDS`.
+
+        :param requested: the config a resume asks for
+        :param run_dir: the run, named in the error
+        :raises ConfigMismatchError: listing every differing field
+        """
+        differences = self.resolved().differences(requested.resolved(), ignore=RESUMABLE_FIELDS)
+        if differences:
+            raise ConfigMismatchError(differences, run_dir)

@@ -1,0 +1,119 @@
+"""The layout of a run directory, and reading one back with errors that name it."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from sb3_ar4e.experiments.config import TrainConfig
+
+
+class RunDirError(ValueError):
+    """A path is not a readable run directory (no or broken ``config.json``, no checkpoint, ...)."""
+
+
+@dataclass(frozen=True)
+class RunPaths:
+    """Where a run keeps each of its files.
+
+    :param root: the run directory
+    """
+
+    root: Path
+
+    @classmethod
+    def of(cls, run_dir: str | os.PathLike) -> RunPaths:
+        """:param run_dir: the run directory
+        :return: its paths"""
+        return cls(Path(run_dir))
+
+    @property
+    def config(self) -> Path:
+        """The run's full :class:`TrainConfig`, as JSON."""
+        return self.root / "config.json"
+
+    @property
+    def episodes(self) -> Path:
+        """One CSV row per finished training episode."""
+        return self.root / "episodes.csv"
+
+    @property
+    def positions(self) -> Path:
+        """Agent positions sampled during training (CSV: step, env, x, y)."""
+        return self.root / "positions.csv"
+
+    @property
+    def checkpoints(self) -> Path:
+        """Folder of ``step-<n>`` checkpoints and the ``latest`` pointer."""
+        return self.root / "checkpoints"
+
+    @property
+    def tensorboard(self) -> Path:
+        """TensorBoard event files (``tensorboard --logdir <run>/tensorboard``)."""
+        return self.root / "tensorboard"
+
+    def evaluation(self, setting: str, deterministic: bool) -> Path:
+        """The JSON result of ``evaluate`` on a setting.
+
+        :param setting: the setting evaluated on
+        :param deterministic: greedy or sampled actions
+        """
+        return self.root / f"evaluation-{setting}-{'deterministic' if deterministic else 'stochastic'}.json"
+
+
+def write_atomic(path: str | os.PathLike, text: str) -> None:
+    """Write a text file through a temporary file and a rename, so a reader never sees half of it.
+
+    :param path: destination
+    :param text: content
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-", suffix=".tmp")
+    try:
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; a run's files are for everyone who reads the runs
+        with os.fdopen(fd, "w") as file:
+            file.write(text)
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def write_run_config(run_dir: str | os.PathLike, config: TrainConfig) -> Path:
+    """Write ``config.json`` of a run.
+
+    :param run_dir: the run directory (created if needed)
+    :param config: the run's config
+    :return: the file written
+    """
+    path = RunPaths.of(run_dir).config
+    write_atomic(path, config.to_json())
+    return path
+
+
+def read_run_config(run_dir: str | os.PathLike) -> TrainConfig:
+    """The config a run was made with.
+
+    :param run_dir: the run directory
+    :raises RunDirError: naming the directory when it is missing or holds no readable ``config.json``
+    """
+    paths = RunPaths.of(run_dir)
+    if not paths.root.is_dir():
+        raise RunDirError(f"{run_dir} is not a run directory: no such directory")
+    try:
+        values = json.loads(paths.config.read_text())
+    except FileNotFoundError:
+        raise RunDirError(f"{run_dir} is not a run directory: it has no config.json") from None
+    except (OSError, json.JSONDecodeError) as error:
+        raise RunDirError(f"{run_dir}: cannot read {paths.config.name}: {error}") from error
+    try:
+        return TrainConfig.from_dict(values)
+    except (TypeError, ValueError) as error:
+        raise RunDirError(f"{run_dir}: {paths.config.name} is not a valid TrainConfig: {error}") from error

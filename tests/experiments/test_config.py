@@ -1,0 +1,78 @@
+"""TrainConfig: paper defaults, validation that names the valid values, names, JSON and resume checks."""
+
+from __future__ import annotations
+
+import pytest
+
+from sb3_ar4e.experiments import ConfigMismatchError, TrainConfig
+from sb3_ar4e.experiments.run_dir import RunDirError, read_run_config, write_run_config
+
+
+def test_defaults_are_the_papers_values():
+    ar4e = TrainConfig(method="ar4e").resolved()
+    assert (ar4e.eta, ar4e.beta, ar4e.triplet_gamma, ar4e.margin) == (10.0, 0.4, 1.0, 3e-5)
+    assert (ar4e.learning_rate, ar4e.curiosity_learning_rate, ar4e.lstm_hidden_size) == (1e-4, 1e-4, 256)
+    assert (ar4e.n_steps, ar4e.gamma, ar4e.gae_lambda, ar4e.ent_coef, ar4e.max_grad_norm) == (20, 0.99, 1.0, 0.01, 40)
+    icm = TrainConfig(method="icm").resolved()
+    assert (icm.eta, icm.beta) == (0.01, 0.2)
+    assert TrainConfig(method="ar4e", init_from="runs/pre").resolved().eta == 1.0  # Table II fine-tuning
+    assert TrainConfig(method="ar4e", eta=3.0, init_from="runs/pre").resolved().eta == 3.0
+
+
+@pytest.mark.parametrize(
+    ("changes", "listed"),
+    [
+        ({"method": "rnd"}, "ar4e, icm, none"),
+        ({"algo": "dqn"}, "recurrent_a2c, a2c, ppo, recurrent_ppo"),
+        ({"setting": "medium"}, "'dense', 'sparse', 'very_sparse'"),
+        ({"losses": "L_F3"}, "L_I, L_F, L_F1+L_I, L_F2+L_I, L_F+L_I"),
+    ],
+)
+def test_unknown_values_list_the_valid_ones(changes, listed):
+    with pytest.raises(ValueError, match="valid|expected") as error:
+        TrainConfig(**changes)
+    assert listed in str(error.value)
+
+
+def test_inconsistent_options_are_refused():
+    with pytest.raises(ValueError, match="intrinsic_only"):
+        TrainConfig(method="none", intrinsic_only=True)
+    with pytest.raises(ValueError, match="method='ar4e'"):
+        TrainConfig(method="icm", losses="L_F1+L_I")
+    with pytest.raises(ValueError, match="n_envs"):
+        TrainConfig(n_envs=0)
+
+
+def test_names_and_canonical_spellings():
+    assert TrainConfig().run_name() == "ar4e-dense-s0"
+    config = TrainConfig(method="AR4E", setting="very-sparse", losses="l_f1 + l_i", seed=2)
+    assert (config.method, config.setting, config.losses) == ("ar4e", "very_sparse", "L_F1+L_I")
+    assert config.run_name() == "ar4e-L_F1+L_I-very_sparse-s2"
+    assert TrainConfig(method="none", algo="ppo").run_name() == "none-ppo-dense-s0"
+    assert TrainConfig(method="none").label() == "A2C (no curiosity)"
+    assert TrainConfig(intrinsic_only=True).run_name() == "ar4e-intrinsic-dense-s0"
+
+
+def test_json_round_trip_and_unknown_fields(tmp_path):
+    config = TrainConfig(method="icm", env_kwargs={"actions": ("MOVE_FORWARD", "NOOP")}).resolved()
+    write_run_config(tmp_path, config)
+    assert read_run_config(tmp_path) == config
+    with pytest.raises(ValueError, match="learning_rat"):
+        TrainConfig.from_dict({"learning_rat": 1e-3})
+
+
+def test_resume_check_names_every_differing_field(tmp_path):
+    run = TrainConfig(seed=0, n_envs=8).resolved()
+    run.check_resumable(TrainConfig(seed=0, n_envs=8, total_timesteps=10**6, device="cpu"), tmp_path)
+    with pytest.raises(ConfigMismatchError) as error:
+        run.check_resumable(TrainConfig(seed=1, n_envs=4, eta=2.0), tmp_path)
+    assert set(error.value.differences) == {"seed", "n_envs", "eta"}
+    assert "seed: run has 0, requested 1" in str(error.value)
+
+
+def test_unreadable_run_directories_are_named(tmp_path):
+    with pytest.raises(RunDirError, match="nowhere"):
+        read_run_config(tmp_path / "nowhere")
+    (tmp_path / "config.json").write_text("{not json")
+    with pytest.raises(RunDirError, match=str(tmp_path)):
+        read_run_config(tmp_path)
