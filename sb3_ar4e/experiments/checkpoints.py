@@ -1,0 +1,267 @@
+"""Checkpoints of a run: policy and its optimizer, curiosity module and its optimizer, step count, log file
+positions and RNG states, written to a temporary folder that is renamed into place, with a ``latest`` pointer.
+
+A checkpoint folder holds ``model.zip`` (SB3's ``save``: policy weights and optimizer, step count),
+``curiosity.pt`` (the module's ``save``: weights, Adam state, reward statistics), ``rng.pt`` and
+``state.json``; ``state.json`` is written last, so a folder without it is incomplete and never used.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import VecEnv
+
+from sb3_ar4e.curiosity import CuriosityModule
+from sb3_ar4e.experiments.builders import algorithm_class
+from sb3_ar4e.experiments.config import TrainConfig
+from sb3_ar4e.experiments.episodes import EpisodeLogCallback
+from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, write_atomic
+
+MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
+LATEST_FILE = "latest"
+
+
+@dataclass
+class CheckpointState:
+    """What a checkpoint records besides the networks.
+
+    :param num_timesteps: the agent's env steps
+    :param episodes_bytes: size of the per-episode CSV when it was written
+    :param positions_bytes: size of the positions CSV when it was written
+    :param elapsed_s: wall seconds of training so far
+    :param config: the run's config (as a dict)
+    """
+
+    num_timesteps: int
+    episodes_bytes: int = 0
+    positions_bytes: int = 0
+    elapsed_s: float = 0.0
+    config: dict[str, Any] | None = None
+
+
+def rng_state() -> dict[str, Any]:
+    """The global python, numpy and torch RNG states (torch's draws the actions and AR4E's triplet a~)."""
+    state: dict[str, Any] = {"python": random.getstate(), "numpy": np.random.get_state(), "torch": th.get_rng_state()}
+    if th.cuda.is_available():
+        state["cuda"] = th.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: dict[str, Any]) -> None:
+    """Restore what :func:`rng_state` returned.
+
+    :param state: the states
+    """
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy"])
+    th.set_rng_state(state["torch"])
+    if "cuda" in state and th.cuda.is_available():
+        th.cuda.set_rng_state_all(state["cuda"])
+
+
+def save_checkpoint(
+    directory: str | os.PathLike, model: BaseAlgorithm, module: CuriosityModule | None, state: CheckpointState
+) -> Path:
+    """Write a checkpoint folder atomically: into a hidden temporary sibling, then renamed to ``directory``.
+
+    :param directory: the checkpoint folder to create; an existing complete one is kept as it is
+    :param model: the agent (policy and optimizer)
+    :param module: the curiosity module, or None
+    :param state: step count, log sizes and config
+    :return: ``directory``
+    """
+    directory = Path(directory)
+    if (directory / STATE_FILE).exists():
+        return directory  # the same step was saved already (e.g. Ctrl-C right after a periodic checkpoint)
+    directory.parent.mkdir(parents=True, exist_ok=True)
+    tmp = directory.parent / f".tmp-{directory.name}-{os.getpid()}"
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir()
+    try:
+        model.save(tmp / MODEL_FILE)
+        if module is not None:
+            module.save(tmp / MODULE_FILE)
+        th.save(rng_state(), tmp / RNG_FILE)
+        write_atomic(tmp / STATE_FILE, json.dumps(asdict(state), indent=2) + "\n")
+        shutil.rmtree(directory, ignore_errors=True)  # an incomplete folder of a killed earlier try
+        os.replace(tmp, directory)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return directory
+
+
+def read_checkpoint_state(directory: str | os.PathLike) -> CheckpointState:
+    """:param directory: a checkpoint folder
+    :raises RunDirError: if it is not a complete checkpoint"""
+    try:
+        return CheckpointState(**json.loads((Path(directory) / STATE_FILE).read_text()))
+    except (OSError, ValueError, TypeError) as error:
+        raise RunDirError(f"{directory} is not a complete checkpoint: {error}") from error
+
+
+def checkpoint_name(num_timesteps: int) -> str:
+    """:param num_timesteps: the step count
+    :return: the folder name of a run's checkpoint at that step"""
+    return f"step-{num_timesteps:010d}"
+
+
+def latest_checkpoint(run_dir: str | os.PathLike) -> Path | None:
+    """The newest complete checkpoint of a run: the ``latest`` pointer, else the highest complete step.
+
+    :param run_dir: the run directory
+    :return: the checkpoint folder, or None when the run has none
+    """
+    folder = RunPaths.of(run_dir).checkpoints
+    pointer = folder / LATEST_FILE
+    if pointer.is_file():
+        target = folder / pointer.read_text().strip()
+        if (target / STATE_FILE).is_file():
+            return target
+    complete = sorted(p for p in folder.glob("step-*") if (p / STATE_FILE).is_file())
+    return complete[-1] if complete else None
+
+
+def resolve_checkpoint(path: str | os.PathLike) -> Path:
+    """A checkpoint folder from a run directory (its latest) or a checkpoint folder.
+
+    :param path: either
+    :raises RunDirError: naming ``path`` when it holds no complete checkpoint
+    """
+    path = Path(path)
+    if (path / STATE_FILE).is_file():
+        return path
+    found = latest_checkpoint(path)
+    if found is None:
+        raise RunDirError(f"{path} holds no complete checkpoint (neither a run directory with one nor a checkpoint)")
+    return found
+
+
+def write_run_checkpoint(
+    run_dir: str | os.PathLike,
+    model: BaseAlgorithm,
+    module: CuriosityModule | None,
+    episode_log: EpisodeLogCallback,
+    config: TrainConfig,
+    keep: int,
+) -> Path:
+    """Checkpoint a run at its current step, point ``latest`` at it and delete all but the ``keep`` newest.
+
+    :param run_dir: the run directory
+    :param model: the agent
+    :param module: the curiosity module, or None
+    :param episode_log: the run's episode log (flushed so its sizes match the checkpoint)
+    :param config: the run's config
+    :param keep: checkpoints to keep
+    :return: the checkpoint folder
+    """
+    folder = RunPaths.of(run_dir).checkpoints
+    episodes_bytes, positions_bytes = episode_log.flush()
+    state = CheckpointState(model.num_timesteps, episodes_bytes, positions_bytes, episode_log.elapsed, config.to_dict())
+    directory = save_checkpoint(folder / checkpoint_name(model.num_timesteps), model, module, state)
+    write_atomic(folder / LATEST_FILE, directory.name + "\n")
+    for old in sorted(folder.glob("step-*"))[:-keep]:
+        if old != directory:
+            shutil.rmtree(old, ignore_errors=True)
+    return directory
+
+
+def discard_checkpoints_after(run_dir: str | os.PathLike, num_timesteps: int) -> list[Path]:
+    """Delete the checkpoints of steps after ``num_timesteps`` and unfinished temporary folders: a run
+    resumed from an older checkpoint replays those steps, and its logs are cut back to that checkpoint.
+
+    :param run_dir: the run directory
+    :param num_timesteps: the step resumed from
+    :return: the folders deleted
+    """
+    folder = RunPaths.of(run_dir).checkpoints
+    doomed = [p for p in folder.glob(".tmp-step-*")]
+    doomed += [p for p in folder.glob("step-*") if p.name > checkpoint_name(num_timesteps)]
+    for path in doomed:
+        shutil.rmtree(path, ignore_errors=True)
+    return doomed
+
+
+def load_checkpoint(
+    directory: str | os.PathLike,
+    config: TrainConfig,
+    env: VecEnv | None,
+    module: CuriosityModule | None,
+    restore_rng: bool = True,
+) -> tuple[BaseAlgorithm, CheckpointState]:
+    """Load a checkpoint's agent onto ``env`` and its curiosity state into ``module``.
+
+    :param directory: a checkpoint folder
+    :param config: the run's config (algorithm and device)
+    :param env: the env to train or act on (curiosity wrapper included), or None
+    :param module: the module to restore (built from the config); None skips it
+    :param restore_rng: also restore the global RNG states
+    :return: the agent and the checkpoint's state
+    """
+    directory = Path(directory)
+    state = read_checkpoint_state(directory)
+    model = algorithm_class(config.algo).load(directory / MODEL_FILE, env=env, device=config.device)
+    if module is not None:
+        if not (directory / MODULE_FILE).is_file():
+            raise RunDirError(f"{directory} has no {MODULE_FILE}: it comes from a run without curiosity")
+        module.restore(directory / MODULE_FILE)
+    if restore_rng and (directory / RNG_FILE).is_file():
+        set_rng_state(th.load(directory / RNG_FILE, weights_only=False))
+    return model, state
+
+
+class RunCheckpointCallback(BaseCallback):
+    """Checkpoints the run every ``save_freq`` env steps at a rollout boundary (after the policy update of
+    the previous rollout and the module update at its end, so nothing is half-trained) and at the end.
+
+    SB3's ``CheckpointCallback`` saves the policy alone mid-rollout; a run also needs the curiosity module
+    and the log positions, consistent with one another.
+
+    :param save: writes a checkpoint of the run's current state and returns its folder
+    :param save_freq: env steps between checkpoints
+    :param on_checkpoint: called with each checkpoint folder (e.g. to hand it to Ray Tune)
+    """
+
+    def __init__(
+        self, save: Callable[[], Path], save_freq: int, on_checkpoint: Callable[[Path], None] | None = None
+    ) -> None:
+        super().__init__()
+        self.save, self.save_freq, self.on_checkpoint = save, save_freq, on_checkpoint
+        self.next_step = 0
+        self.last_path: Path | None = None
+
+    def _on_training_start(self) -> None:
+        self.next_step = (self.num_timesteps // self.save_freq + 1) * self.save_freq
+
+    def _on_rollout_start(self) -> None:
+        if self.num_timesteps >= self.next_step:
+            self.checkpoint()
+            self.next_step = (self.num_timesteps // self.save_freq + 1) * self.save_freq
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        self.checkpoint()
+
+    def checkpoint(self) -> Path:
+        """Write a checkpoint now.
+
+        :return: its folder
+        """
+        self.last_path = self.save()
+        if self.on_checkpoint is not None:
+            self.on_checkpoint(self.last_path)
+        return self.last_path

@@ -1,0 +1,204 @@
+"""train(): the one code path of every training run (the CLI, the examples and studies call it)."""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
+from stable_baselines3.common.logger import configure
+
+from sb3_ar4e.callback import AR4ECallback
+from sb3_ar4e.curiosity import CuriosityModule
+from sb3_ar4e.experiments.builders import make_curiosity_module, make_env, make_model
+from sb3_ar4e.experiments.checkpoints import (
+    MODEL_FILE,
+    MODULE_FILE,
+    RunCheckpointCallback,
+    discard_checkpoints_after,
+    latest_checkpoint,
+    load_checkpoint,
+    read_checkpoint_state,
+    resolve_checkpoint,
+    write_run_checkpoint,
+)
+from sb3_ar4e.experiments.config import TrainConfig
+from sb3_ar4e.experiments.episodes import EpisodeLogCallback
+from sb3_ar4e.experiments.progress import make_progress_callback
+from sb3_ar4e.experiments.reporting import ReportCallback, ReportFn
+from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config, write_run_config
+from sb3_ar4e.wrapper import AR4ERewardWrapper
+
+
+def default_run_dir(config: TrainConfig) -> Path:
+    """``<logdir>/<run name>``, e.g. ``runs/ar4e-dense-s0``.
+
+    :param config: the run's config
+    """
+    return Path(config.logdir) / config.resolved().run_name()
+
+
+def resume_seed(seed: int, num_timesteps: int) -> int:
+    """The env seed of a run resumed at ``num_timesteps``: new episodes, not a replay of the first ones.
+
+    :param seed: the run's seed
+    :param num_timesteps: the step the run resumes at
+    """
+    return int(np.random.SeedSequence([seed, num_timesteps]).generate_state(1)[0] % 2**31)
+
+
+def initialise_from(model: BaseAlgorithm, module: CuriosityModule | None, config: TrainConfig) -> Path:
+    """Load the policy (and the curiosity module, when both runs have the same kind) of ``config.init_from``
+    into a new run: Table II's fine-tuning of a pre-trained model. The module keeps this run's ``eta`` and
+    learning rate.
+
+    :param model: the new run's agent
+    :param module: the new run's curiosity module, or None
+    :param config: the new run's (resolved) config
+    :return: the checkpoint loaded
+    """
+    assert config.init_from is not None
+    source = resolve_checkpoint(config.init_from)
+    source_values = read_checkpoint_state(source).config or read_run_config(source.parent.parent).to_dict()
+    source_config = TrainConfig.from_dict(source_values)
+    if source_config.algo != config.algo:
+        raise ValueError(f"init_from {config.init_from} trained a {source_config.algo} policy, not {config.algo}")
+    model.set_parameters(str(source / MODEL_FILE), exact_match=True, device=model.device)
+    if module is not None and (source / MODULE_FILE).is_file():
+        if source_config.method != config.method:
+            raise ValueError(
+                f"init_from {config.init_from} trained a {source_config.method} module; this run uses {config.method}"
+            )
+        module.restore(source / MODULE_FILE)
+        module.eta = config.eta
+        for group in module.optimizer.param_groups:
+            group["lr"] = config.curiosity_learning_rate
+    return source
+
+
+def _prepare_run_dir(config: TrainConfig, paths: RunPaths, resume: bool | str | os.PathLike) -> Path | None:
+    """Check the run directory for a new run or a resume; return the checkpoint to resume from."""
+    if resume is False:
+        if paths.root.is_dir() and any(paths.root.iterdir()):
+            raise FileExistsError(
+                f"{paths.root} already holds a run; resume it (resume=True, --resume) or pick another directory"
+            )
+        write_run_config(paths.root, config)
+        return None
+    read_run_config(paths.root).check_resumable(config, paths.root)
+    start = latest_checkpoint(paths.root) if resume is True else resolve_checkpoint(resume)
+    if start is None:
+        raise RunDirError(f"{paths.root} has no checkpoint to resume from (it was stopped before its first one)")
+    discard_checkpoints_after(paths.root, read_checkpoint_state(start).num_timesteps)
+    write_run_config(paths.root, config)  # a longer budget or another device
+    return start
+
+
+def train(
+    config: TrainConfig,
+    run_dir: str | os.PathLike | None = None,
+    *,
+    resume: bool | str | os.PathLike = False,
+    report: ReportFn | None = None,
+    report_interval: int = 0,
+    on_checkpoint: Callable[[Path], None] | None = None,
+    progress: str = "auto",
+    callbacks: Sequence[BaseCallback] = (),
+    verbose: int = 0,
+) -> Path:
+    """Train one run and write its directory: ``config.json``, ``episodes.csv``, ``positions.csv``,
+    ``tensorboard/`` and ``checkpoints/`` (every ``config.checkpoint_freq`` steps, at the end, on Ctrl-C).
+
+    Method ``none`` trains the agent on the Monitor-wrapped envs; ``ar4e`` and ``icm`` wrap them in an
+    :class:`~sb3_ar4e.AR4ERewardWrapper` (Monitor inside, so logged returns are extrinsic) and train the
+    module with an :class:`~sb3_ar4e.AR4ECallback`.
+
+    :param config: the run's config
+    :param run_dir: the run directory (default ``<config.logdir>/<config.run_name()>``)
+    :param resume: True continues from the run's latest checkpoint, a path from that checkpoint: same step
+        count, policy, curiosity module, both optimizers and RNG states; the envs start new episodes
+    :param report: called with a :class:`TrainingReport` at rollout ends; returning False stops the run
+    :param report_interval: minimum env steps between two reports (0: every rollout)
+    :param on_checkpoint: called with every checkpoint folder written
+    :param progress: ``"auto"`` (bar on a terminal, lines otherwise), ``"bar"``, ``"lines"`` or ``"none"``
+    :param callbacks: further SB3 callbacks
+    :param verbose: 1 also prints SB3's log tables
+    :raises ConfigMismatchError: on a resume whose config differs in a field that changes what is learnt
+    :raises KeyboardInterrupt: after writing a checkpoint
+    :return: the run directory
+    """
+    config = config.resolved()
+    paths = RunPaths.of(run_dir if run_dir is not None else default_run_dir(config))
+    start = _prepare_run_dir(config, paths, resume)
+    th.set_num_threads(config.torch_threads)
+    state = read_checkpoint_state(start) if start is not None else None
+    env_seed = config.seed if state is None else resume_seed(config.seed, state.num_timesteps)
+    venv = make_env(config, seed=env_seed)
+    env = venv
+    episode_log: EpisodeLogCallback | None = None
+    try:
+        module = make_curiosity_module(config, venv)
+        if module is not None:
+            env = AR4ERewardWrapper(venv, module, intrinsic_only=config.intrinsic_only)
+        if start is not None:
+            model, state = load_checkpoint(start, config, env, module)
+            env.seed(env_seed)  # SB3's load re-seeds the envs with the run's seed
+            EpisodeLogCallback.truncate(paths.episodes, state.episodes_bytes)
+            EpisodeLogCallback.truncate(paths.positions, state.positions_bytes)
+        else:
+            model = make_model(config, env)
+            if config.init_from:
+                initialise_from(model, module, config)
+        model.set_logger(configure(str(paths.tensorboard), ["tensorboard", "stdout"] if verbose else ["tensorboard"]))
+
+        episode_log = EpisodeLogCallback(
+            paths.episodes,
+            paths.positions,
+            config.position_interval,
+            config.stats_window,
+            state.elapsed_s if state else 0,
+        )
+        log = episode_log
+
+        def save() -> Path:
+            return write_run_checkpoint(paths.root, model, module, log, config, config.keep_checkpoints)
+
+        checkpointer = RunCheckpointCallback(save, config.checkpoint_freq, on_checkpoint)
+        # the module trains at rollout end before the episode log flushes and the report reads it
+        chain: list[BaseCallback] = [
+            AR4ECallback(config.curiosity_epochs, config.curiosity_batch_size, seed=config.seed)
+        ]
+        chain = chain if module is not None else []
+        chain += [episode_log, checkpointer]
+        shown = make_progress_callback(progress, episode_log, config.total_timesteps)
+        chain += [shown] if shown is not None else []
+        chain += [ReportCallback(report, episode_log, report_interval)] if report is not None else []
+        try:
+            model.learn(
+                max(0, config.total_timesteps - model.num_timesteps),
+                callback=CallbackList([*chain, *callbacks]),
+                log_interval=config.log_interval,
+                reset_num_timesteps=False,
+            )
+        except KeyboardInterrupt:
+            path = checkpointer.checkpoint()
+            print(f"\nInterrupted at step {model.num_timesteps}: checkpoint written to {path}", flush=True)
+            raise
+    finally:
+        if episode_log is not None:
+            episode_log.close()
+        _close_quietly(env)
+    return paths.root
+
+
+def _close_quietly(env: object) -> None:
+    """Close the envs; after Ctrl-C the engine processes may already be gone (they get the SIGINT too)."""
+    try:
+        env.close()  # type: ignore[attr-defined]
+    except Exception as error:  # noqa: BLE001 - a failing close must not hide the run's own outcome
+        warnings.warn(f"closing the envs failed: {error}", RuntimeWarning, stacklevel=2)

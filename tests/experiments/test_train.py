@@ -1,0 +1,195 @@
+"""train() on the real MyWayHome env, tiny budgets: the run directory, resume, Ctrl-C, SIGKILL, reports,
+method none, pre-training then fine-tuning, and the other algorithms."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+
+from sb3_ar4e import AR4ERewardWrapper, CuriosityModule
+from sb3_ar4e.callback import find_reward_wrapper
+from sb3_ar4e.experiments import (
+    TrainingReport,
+    latest_checkpoint,
+    read_episodes,
+    read_positions,
+    read_run_config,
+    train,
+)
+from sb3_ar4e.experiments.builders import algorithm_class
+from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, read_checkpoint_state
+from tests.experiments.conftest import tiny_config
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+class CaptureAtStart(BaseCallback):
+    """Copies the step count, the policy, both optimizers and the module when training starts."""
+
+    def _on_training_start(self) -> None:
+        self.steps = self.model.num_timesteps
+        self.policy = copy.deepcopy(self.model.policy.state_dict())
+        self.policy_optimizer = copy.deepcopy(self.model.policy.optimizer.state_dict())
+        try:
+            module = find_reward_wrapper(self.model.get_env()).module
+        except ValueError:
+            self.module = None
+        else:
+            self.module = copy.deepcopy(module.state_dict())
+            self.module_optimizer = copy.deepcopy(module.optimizer.state_dict())
+            self.eta = module.eta
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def assert_same_tensors(left: dict, right: dict) -> None:
+    assert left.keys() == right.keys()
+    for key in left:
+        if isinstance(left[key], dict):
+            assert_same_tensors(left[key], right[key])
+        elif isinstance(left[key], th.Tensor):
+            assert th.equal(left[key], right[key]), key
+        else:
+            assert left[key] == right[key], key
+
+
+def assert_matches_checkpoint(capture: CaptureAtStart, checkpoint: Path, algo: str = "recurrent_a2c") -> None:
+    model = algorithm_class(algo).load(checkpoint / MODEL_FILE, device="cpu")
+    assert capture.steps == model.num_timesteps == read_checkpoint_state(checkpoint).num_timesteps
+    assert_same_tensors(capture.policy, model.policy.state_dict())
+    assert_same_tensors(capture.policy_optimizer["state"], model.policy.optimizer.state_dict()["state"])
+    module = CuriosityModule.load(checkpoint / MODULE_FILE, device="cpu")
+    assert_same_tensors(capture.module, module.state_dict())
+    assert_same_tensors(capture.module_optimizer["state"], module.optimizer.state_dict()["state"])
+
+
+def test_run_directory_holds_config_logs_checkpoints_and_tensorboard(trained_run):
+    assert (trained_run / "config.json").is_file()
+    assert list((trained_run / "tensorboard").glob("events.out.tfevents.*"))
+    episodes = read_episodes(trained_run / "episodes.csv")
+    assert len(episodes["step"]) == 4  # 60 steps of each of 2 envs, 30-step episodes
+    assert np.all(np.diff(episodes["step"]) >= 0)
+    assert set(episodes["length"]) == {30}  # 120 tics / action repeat 4, no armour reached from these spawns
+    assert np.all(episodes["intrinsic_return"] > 0)  # AR4E's r_i, eta 10
+    assert np.all(episodes["extrinsic_return"] < 0)  # the living reward only
+    positions = read_positions(trained_run / "positions.csv")
+    assert len(positions["x"]) == 120  # every step of both envs (position_interval 1)
+    names = sorted(p.name for p in (trained_run / "checkpoints").glob("step-*"))
+    assert names == ["step-0000000040", "step-0000000080", "step-0000000120"]
+    assert latest_checkpoint(trained_run).name == "step-0000000120"
+    assert {p.name for p in latest_checkpoint(trained_run).iterdir()} == {
+        "model.zip",
+        "curiosity.pt",
+        "rng.pt",
+        "state.json",
+    }
+
+
+def test_ctrl_c_checkpoints_then_resume_continues_with_the_same_weights(tmp_path):
+    def interrupt(report: TrainingReport) -> None:
+        if report.steps >= 80:
+            raise KeyboardInterrupt
+
+    config = tiny_config(tmp_path, total_timesteps=400, checkpoint_freq=1000)
+    with pytest.raises(KeyboardInterrupt):
+        train(config, progress="none", report=interrupt)
+    run_dir = tmp_path / config.run_name()
+    checkpoint = latest_checkpoint(run_dir)
+    assert checkpoint.name == "step-0000000080"
+    rows_at_interrupt = read_episodes(run_dir / "episodes.csv")["step"]
+    assert rows_at_interrupt.max() <= 80
+
+    capture = CaptureAtStart()
+    train(tiny_config(tmp_path, total_timesteps=160), run_dir, resume=True, progress="none", callbacks=[capture])
+    assert_matches_checkpoint(capture, checkpoint)
+    steps = read_episodes(run_dir / "episodes.csv")["step"]
+    assert steps.max() > 80 and np.all(np.diff(steps) >= 0)
+    assert latest_checkpoint(run_dir).name == "step-0000000160"
+
+
+def test_sigkill_loses_nothing_before_the_last_checkpoint(tmp_path):
+    command = [sys.executable, "-m", "sb3_ar4e", "train", "--timesteps", "100000", "--n-envs", "2", "--device", "cpu"]
+    command += ["--checkpoint-freq", "40", "--logdir", str(tmp_path), "--progress", "none"]
+    command += ["--set", 'env_kwargs={"episode_timeout": 120}', "--set", "keep_checkpoints=2"]
+    environment = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
+    process = subprocess.Popen(command, env=environment, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    run_dir = tmp_path / "ar4e-dense-s0"
+    try:
+        deadline = time.monotonic() + 120
+        while (latest_checkpoint(run_dir) is None or latest_checkpoint(run_dir).name < "step-0000000120") and (
+            process.poll() is None and time.monotonic() < deadline
+        ):
+            time.sleep(0.2)
+        assert process.poll() is None, process.stderr.read().decode()
+    finally:
+        process.send_signal(signal.SIGKILL)
+        process.wait()
+    checkpoint = latest_checkpoint(run_dir)
+    at_checkpoint = read_checkpoint_state(checkpoint)
+
+    capture = CaptureAtStart()
+    config = dataclasses.replace(read_run_config(run_dir), total_timesteps=at_checkpoint.num_timesteps + 40)
+    train(config, run_dir, resume=True, progress="none", callbacks=[capture])
+    assert_matches_checkpoint(capture, checkpoint)
+    steps = read_episodes(run_dir / "episodes.csv")["step"]
+    assert np.all(np.diff(steps) >= 0)  # rows of the killed steps after the checkpoint were cut
+    assert not list((run_dir / "checkpoints").glob(".tmp-*"))
+    assert len(list((run_dir / "checkpoints").glob("step-*"))) == 2
+
+
+def test_method_none_has_no_wrapper_and_a_report_can_stop_the_run(tmp_path):
+    reports: list[TrainingReport] = []
+
+    def report(progress: TrainingReport) -> bool:
+        reports.append(progress)
+        return progress.steps < 80
+
+    capture = CaptureAtStart()
+    run_dir = train(
+        tiny_config(tmp_path, method="none", total_timesteps=400), progress="none", report=report, callbacks=[capture]
+    )
+    assert capture.module is None and not isinstance(capture.model.get_env(), AR4ERewardWrapper)
+    assert [r.steps for r in reports[:2]] == [40, 80]
+    assert reports[1].episodes == 2 and reports[1].success_ratio == 0.0 and reports[1].steps_per_second > 0
+    # it stops at the first step after the report that said so, and checkpoints there
+    assert latest_checkpoint(run_dir).name == "step-0000000082" == f"step-{reports[-1].steps:010d}"
+    assert not (latest_checkpoint(run_dir) / MODULE_FILE).exists()
+    assert np.all(read_episodes(run_dir / "episodes.csv")["intrinsic_return"] == 0)
+
+
+def test_a_run_directory_is_not_overwritten(trained_run):
+    with pytest.raises(FileExistsError, match="resume"):
+        train(tiny_config(trained_run.parent), trained_run)
+
+
+def test_pretrain_then_finetune_starts_from_the_pretrained_weights_with_eta_1(tmp_path):
+    pretrained = train(tiny_config(tmp_path, intrinsic_only=True, total_timesteps=40), progress="none")
+    episodes = read_episodes(pretrained / "episodes.csv")
+    capture = CaptureAtStart()
+    config = tiny_config(tmp_path, setting="sparse", init_from=str(pretrained), total_timesteps=40)
+    finetuned = train(config, progress="none", callbacks=[capture])
+    assert finetuned.name == "ar4e-finetune-sparse-s0" and len(episodes["step"]) == 0
+    assert capture.eta == 1.0
+    source = latest_checkpoint(pretrained)
+    assert_same_tensors(capture.module, CuriosityModule.load(source / MODULE_FILE, device="cpu").state_dict())
+    assert_same_tensors(capture.policy, algorithm_class("recurrent_a2c").load(source / MODEL_FILE).policy.state_dict())
+
+
+@pytest.mark.parametrize(("method", "algo"), [("icm", "ppo"), ("none", "a2c"), ("ar4e", "recurrent_ppo")])
+def test_other_algorithms_train_and_checkpoint(tmp_path, method, algo):
+    run_dir = train(tiny_config(tmp_path, method=method, algo=algo, total_timesteps=40), progress="none")
+    assert latest_checkpoint(run_dir).name == "step-0000000040"
+    model = algorithm_class(algo).load(latest_checkpoint(run_dir) / MODEL_FILE, device="cpu")
+    assert model.num_timesteps == 40
