@@ -1,0 +1,166 @@
+"""Evaluate a policy: the paper's success ratio (mean and std of the per-episode success indicator), mean
+return and length, over N episodes on any MyWayHome setting."""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.type_aliases import PolicyPredictor
+from stable_baselines3.common.vec_env import VecEnv
+
+from sb3_ar4e.envs import normalize_setting
+from sb3_ar4e.experiments.builders import make_env
+from sb3_ar4e.experiments.checkpoints import load_checkpoint, resolve_checkpoint
+from sb3_ar4e.experiments.run_dir import RunPaths, read_run_config, write_atomic
+
+
+@dataclass
+class EvaluationResult:
+    """Per-episode outcomes of an evaluation and their summary.
+
+    :param successes: 1 where the episode reached the armour
+    :param returns: extrinsic returns
+    :param lengths: agent steps per episode
+    :param deterministic: greedy (True) or sampled (False) actions
+    :param setting: the setting evaluated on (None for a custom env)
+    :param checkpoint: the checkpoint evaluated (None for a policy passed directly)
+    """
+
+    successes: list[int]
+    returns: list[float]
+    lengths: list[int]
+    deterministic: bool
+    setting: str | None = None
+    checkpoint: str | None = None
+    summary: dict[str, float] = field(init=False)
+
+    def __post_init__(self) -> None:
+        success = np.asarray(self.successes, dtype=np.float64)
+        self.summary = {
+            "episodes": len(self.successes),
+            # the paper's "94.45 +/- 22.87" is the mean and std of this indicator, in percent
+            "success_ratio": float(success.mean()),
+            "success_std": float(success.std()),
+            "mean_return": float(np.mean(self.returns)),
+            "std_return": float(np.std(self.returns)),
+            "mean_length": float(np.mean(self.lengths)),
+        }
+
+    @property
+    def success_ratio(self) -> float:
+        """Fraction of episodes that reached the armour."""
+        return self.summary["success_ratio"]
+
+    def to_dict(self) -> dict[str, Any]:
+        """:return: summary and per-episode lists, JSON-ready"""
+        return asdict(self)
+
+    def describe(self) -> str:
+        """:return: a few lines for a terminal"""
+        s = self.summary
+        mode = "deterministic" if self.deterministic else "stochastic"
+        where = f" on {self.setting}" if self.setting else ""
+        return (
+            f"{s['episodes']} episodes{where} ({mode} actions)\n"
+            f"  success ratio  {100 * s['success_ratio']:.2f} +/- {100 * s['success_std']:.2f} %\n"
+            f"  return         {s['mean_return']:.4f} +/- {s['std_return']:.4f}\n"
+            f"  length         {s['mean_length']:.1f} steps"
+        )
+
+
+def evaluate(
+    policy: PolicyPredictor, venv: VecEnv, n_episodes: int = 100, deterministic: bool = False
+) -> EvaluationResult:
+    """Run ``n_episodes`` episodes (split evenly over the envs, as SB3's ``evaluate_policy``) and record
+    each one's success (``info["success"]`` at its end), return and length.
+
+    :param policy: anything with SB3's ``predict(obs, state, episode_start, deterministic)`` (recurrent
+        policies get their LSTM state carried and reset)
+    :param venv: the envs; Monitor-wrapped ones report true episode returns
+    :param n_episodes: episodes to run
+    :param deterministic: greedy instead of sampled actions
+    """
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes must be at least 1, got {n_episodes}")
+    successes: list[int] = []
+
+    def record_success(local: dict[str, Any], _: dict[str, Any]) -> None:
+        # evaluate_policy counts an episode of a Monitor-wrapped env where info has "episode"
+        info = local["info"]
+        if local["done"] and (not local["is_monitor_wrapped"] or "episode" in info):
+            episode = info.get("episode", {})
+            successes.append(int(bool(episode.get("success", info.get("success", False)))))
+
+    returns, lengths = evaluate_policy(
+        policy,  # type: ignore[arg-type]
+        venv,
+        n_eval_episodes=n_episodes,
+        deterministic=deterministic,
+        return_episode_rewards=True,
+        callback=record_success,
+        warn=False,
+    )
+    return EvaluationResult(successes, [float(r) for r in returns], [int(n) for n in lengths], deterministic)
+
+
+def evaluate_run(
+    run_dir: str | os.PathLike,
+    n_episodes: int = 100,
+    setting: str | None = None,
+    deterministic: bool = False,
+    n_envs: int = 4,
+    seed: int | None = None,
+    checkpoint: str | os.PathLike | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    device: str | None = None,
+    write: bool = True,
+) -> EvaluationResult:
+    """Evaluate a run's latest (or a given) checkpoint on its own or another setting, without curiosity.
+
+    :param run_dir: the run directory
+    :param n_episodes: episodes to run
+    :param setting: the setting to evaluate on (default the run's: a dense-trained agent can be tried sparse)
+    :param deterministic: greedy instead of sampled actions
+    :param n_envs: envs stepped together
+    :param seed: reset seed of the evaluation envs (default the run's seed + 1000, unlike its training envs)
+    :param checkpoint: a checkpoint folder of the run (default its latest)
+    :param env_kwargs: entries that replace the run's ``MyWayHomeEnv`` arguments (e.g. ``episode_timeout``)
+    :param device: torch device (default the run's)
+    :param write: also write the result to ``<run>/evaluation-<setting>-<mode>.json``
+    """
+    config = read_run_config(run_dir)
+    setting = normalize_setting(setting) if setting is not None else config.setting
+    if device is not None:
+        config.device = device
+    source = resolve_checkpoint(checkpoint if checkpoint is not None else run_dir)
+    th.set_num_threads(config.torch_threads)
+    venv = make_env(config, setting, n_envs, config.seed + 1000 if seed is None else seed, env_kwargs)
+    try:
+        model, _ = load_checkpoint(source, config, None, None, restore_rng=False)
+        model.set_random_seed(config.seed + 1000 if seed is None else seed)
+        result = evaluate(model, venv, n_episodes, deterministic)
+    finally:
+        venv.close()
+    result.setting, result.checkpoint = setting, str(source)
+    if write:
+        write_atomic(
+            RunPaths.of(run_dir).evaluation(result.setting, deterministic), json.dumps(result.to_dict(), indent=2)
+        )
+    return result
+
+
+def evaluation_path(run_dir: str | os.PathLike, setting: str, deterministic: bool) -> Path:
+    """Where :func:`evaluate_run` writes its result.
+
+    :param run_dir: the run directory
+    :param setting: the setting evaluated on
+    :param deterministic: greedy or sampled actions
+    """
+    return RunPaths.of(run_dir).evaluation(setting, deterministic)
