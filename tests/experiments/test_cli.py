@@ -1,0 +1,77 @@
+"""python -m sb3_ar4e: help texts, every subcommand on a tiny real run, and bad input that lists the valid values."""
+
+from __future__ import annotations
+
+import pytest
+
+from sb3_ar4e.experiments.cli import main
+from sb3_ar4e.experiments.episodes import read_episodes
+
+
+def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
+    try:
+        status = main(list(argv))
+    except SystemExit as exit_:
+        status = exit_.code
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        ((), ("train", "evaluate", "plot", "python -m sb3_ar4e train --method ar4e")),
+        (("train",), ("--method {ar4e,icm,none}", "--losses ROW", "--resume RUN", "--init-from RUN", "(default: 8)")),
+        (("evaluate",), ("--episodes", "--deterministic", "--setting", "success ratio")),
+        (("plot",), ("--out", "Fig. 6", "Fig. 3", "floor plan")),
+    ],
+)
+def test_help_texts(capsys, argv, expected):
+    status, out, _ = run_cli(capsys, *argv, "--help")
+    assert status == 0
+    words = " ".join(out.split())  # argparse wraps lines at the terminal width
+    for text in expected:
+        assert text in words
+
+
+@pytest.mark.parametrize(
+    ("argv", "listed"),
+    [
+        (("train", "--method", "rnd"), "choose from ar4e, icm, none"),
+        (("train", "--setting", "medium"), "choose from dense, sparse, very_sparse"),
+        (("train", "--algo", "dqn"), "choose from recurrent_a2c, a2c, ppo, recurrent_ppo"),
+        (("train", "--losses", "L_F3"), "L_I, L_F, L_F1+L_I, L_F2+L_I, L_F+L_I"),
+        (("train", "--set", "learning_rat=1"), "learning_rate"),
+        (("train", "--method", "icm", "--losses", "L_F1+L_I", "--timesteps", "0"), "needs method=ar4e"),
+        (("plot", "nowhere/at-all"), "nowhere/at-all is not a run directory"),
+        (("evaluate", "nowhere/at-all"), "nowhere/at-all is not a run directory"),
+    ],
+)
+def test_bad_input_is_named_with_the_valid_values(capsys, argv, listed):
+    status, _, err = run_cli(capsys, *argv)
+    assert status == 2
+    assert listed in err.replace("'", "")  # argparse quotes the choices in some Python versions
+
+
+def test_resume_with_another_config_says_what_differs(capsys, trained_run):
+    status, _, err = run_cli(capsys, "train", "--resume", str(trained_run), "--seed", "3", "--method", "icm")
+    assert status == 2
+    assert "method: run has 'ar4e', requested 'icm'" in err and "seed: run has 0, requested 3" in err
+
+
+def test_train_evaluate_plot(capsys, tmp_path):
+    train_args = ["train", "--method", "icm", "--setting", "sparse", "--timesteps", "80", "--n-envs", "2"]
+    train_args += ["--logdir", str(tmp_path), "--device", "cpu", "--progress", "lines"]
+    status, out, _ = run_cli(capsys, *train_args, "--set", 'env_kwargs={"episode_timeout": 80}')
+    run_dir = tmp_path / "icm-sparse-s0"
+    assert status == 0 and f"Run directory: {run_dir}" in out
+    assert "step 80/80 (100%)" in out and "steps/s" in out and "success 0% (last 2 ep)" in out
+    assert len(read_episodes(run_dir / "episodes.csv")["step"]) == 4  # 40 steps per env, 20-step episodes
+
+    status, out, _ = run_cli(capsys, "evaluate", str(run_dir), "--episodes", "2", "--episode-timeout", "40")
+    assert status == 0 and "success ratio  0.00 +/- 0.00 %" in out
+    assert (run_dir / "evaluation-sparse-stochastic.json").is_file()
+
+    status, out, _ = run_cli(capsys, "plot", str(run_dir), "--out", str(tmp_path / "plots"))
+    assert status == 0
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["curves.png", "map-icm-sparse-s0.png"]
