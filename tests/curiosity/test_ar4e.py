@@ -40,15 +40,15 @@ def test_intrinsic_reward_is_eta_times_squared_feature_distance():
     with th.no_grad():
         prediction = module.forward_model(x, th.as_tensor(actions))
         target = module.forward_model(x_next, th.full((6,), 3))
-    expected = 10.0 * ((prediction - target) ** 2).sum(dim=1).numpy()
+    expected = 10.0 * ((prediction - target) ** 2).mean(dim=1).numpy()  # mean over the 256 dims
     np.testing.assert_allclose(reward, expected, rtol=1e-5)
     assert (reward > 0).all()
 
 
 def test_mean_reduction_and_clipping():
     obs, actions, next_obs = batch()
-    summed = AR4EModule(OBS, ACTIONS, noop_action=3)
-    averaged = AR4EModule(OBS, ACTIONS, noop_action=3, feature_reduction="mean")
+    summed = AR4EModule(OBS, ACTIONS, noop_action=3, feature_reduction="sum")
+    averaged = AR4EModule(OBS, ACTIONS, noop_action=3)  # the default
     averaged.load_state_dict(summed.state_dict())
     np.testing.assert_allclose(
         averaged.intrinsic_reward(obs, actions, next_obs) * 256,
