@@ -13,7 +13,7 @@ from sb3_ar4e.experiments.checkpoints import (
     write_run_checkpoint,
 )
 from sb3_ar4e.experiments.config import ALGORITHMS, METHODS, RESUMABLE_FIELDS, ConfigMismatchError, TrainConfig
-from sb3_ar4e.experiments.episodes import read_episodes, read_positions
+from sb3_ar4e.experiments.episodes import read_episodes, read_positions, summarize_episodes
 from sb3_ar4e.experiments.evaluate import EvaluationResult, evaluate, evaluate_run
 from sb3_ar4e.experiments.plotting import plot_arm_responses, plot_exploration_map, plot_learning_curves, plot_runs
 from sb3_ar4e.experiments.reporting import TrainingReport
@@ -48,6 +48,7 @@ __all__ = [
     "read_run_config",
     "resolve_checkpoint",
     "save_checkpoint",
+    "summarize_episodes",
     "train",
     "write_run_checkpoint",
 ]

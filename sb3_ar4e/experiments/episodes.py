@@ -237,3 +237,27 @@ def read_positions(path: str | os.PathLike) -> dict[str, np.ndarray]:
     :param path: the CSV (``RunPaths.positions``)
     """
     return read_csv_columns(path, POSITION_COLUMNS)
+
+
+def summarize_episodes(path: str | os.PathLike, last: int | None = None) -> dict[str, float]:
+    """The paper's training success ratio (mean and std of the per-episode success indicator over a run's
+    training episodes, Tables II and III) with the mean return and length.
+
+    :param path: a per-episode CSV (``RunPaths.episodes``)
+    :param last: only the last ``last`` episodes (None: all)
+    :return: ``episodes``, ``success_ratio``, ``success_std``, ``mean_return``, ``mean_length`` (NaN when
+        there is no episode)
+    """
+    data = read_episodes(path)
+    start = 0 if last is None else max(0, len(data["step"]) - last)
+    success, returns, lengths = (data[name][start:] for name in ("success", "extrinsic_return", "length"))
+    if not len(success):
+        nan = float("nan")
+        return {"episodes": 0, "success_ratio": nan, "success_std": nan, "mean_return": nan, "mean_length": nan}
+    return {
+        "episodes": len(success),
+        "success_ratio": float(success.mean()),
+        "success_std": float(success.std()),
+        "mean_return": float(returns.mean()),
+        "mean_length": float(lengths.mean()),
+    }

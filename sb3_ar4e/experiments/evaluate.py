@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -154,13 +153,3 @@ def evaluate_run(
             RunPaths.of(run_dir).evaluation(result.setting, deterministic), json.dumps(result.to_dict(), indent=2)
         )
     return result
-
-
-def evaluation_path(run_dir: str | os.PathLike, setting: str, deterministic: bool) -> Path:
-    """Where :func:`evaluate_run` writes its result.
-
-    :param run_dir: the run directory
-    :param setting: the setting evaluated on
-    :param deterministic: greedy or sampled actions
-    """
-    return RunPaths.of(run_dir).evaluation(setting, deterministic)

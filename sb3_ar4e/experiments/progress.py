@@ -27,6 +27,16 @@ def progress_text(episode_log: EpisodeLogCallback) -> str:
     )
 
 
+def short_progress_text(episode_log: EpisodeLogCallback) -> str:
+    """``success 12% of 40 ep``: what fits beside a progress bar (its rate column shows the steps/s).
+
+    :param episode_log: the run's episode log
+    """
+    if not episode_log.recent:
+        return "no episode yet"
+    return f"success {episode_log.success_ratio():.0%} of {len(episode_log.recent)} ep"
+
+
 class TrainingProgressBar(ProgressBarCallback):
     """SB3's tqdm/rich progress bar, counting the run's total steps (a resumed run starts where it was), with
     steps/s and the recent success ratio and return.
@@ -47,17 +57,13 @@ class TrainingProgressBar(ProgressBarCallback):
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", TqdmExperimentalWarning)
-            self.pbar = tqdm(
-                total=self.total_timesteps, initial=self.num_timesteps, unit="step", unit_scale=True, desc="training"
-            )
+            self.pbar = tqdm(total=self.total_timesteps, initial=self.num_timesteps, unit="step", desc="no episode yet")
 
     def _on_step(self) -> bool:
         self.pbar.update(self.training_env.num_envs)
         if self.num_timesteps - self._last_refresh >= self.refresh_steps:
             self._last_refresh = self.num_timesteps
-            self.pbar.set_description(
-                f"{self.episode_log.steps_per_second():.0f} steps/s | {progress_text(self.episode_log)} "
-            )
+            self.pbar.set_description(short_progress_text(self.episode_log))
         return True
 
 
@@ -66,7 +72,7 @@ class ProgressLogLines(BaseCallback):
 
     :param episode_log: the run's episode log
     :param total_timesteps: the run's total step budget
-    :param interval: env steps between two lines (default: 5% of the budget)
+    :param interval: env steps between two lines (default: 5% of the budget, at most 10,000)
     :param stream: where to write (default stdout)
     """
 
@@ -79,7 +85,7 @@ class ProgressLogLines(BaseCallback):
     ) -> None:
         super().__init__()
         self.episode_log, self.total_timesteps = episode_log, total_timesteps
-        self.interval = interval or max(1, total_timesteps // 20)
+        self.interval = interval or min(max(1, total_timesteps // 20), 10_000)
         self.stream = stream
         self._next = 0
         self._last_line_step: int | None = None

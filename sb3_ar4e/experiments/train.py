@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 import warnings
 from collections.abc import Callable, Sequence
@@ -99,6 +100,27 @@ def _prepare_run_dir(config: TrainConfig, paths: RunPaths, resume: bool | str | 
     return start
 
 
+def _callback_chain(
+    config: TrainConfig,
+    with_module: bool,
+    episode_log: EpisodeLogCallback,
+    checkpointer: RunCheckpointCallback,
+    progress: str,
+    report: ReportFn | None,
+    report_interval: int,
+) -> list[BaseCallback]:
+    """The run's callbacks, in order: the module trains at a rollout end before the log flushes and the
+    report reads it; checkpoints come at the next rollout start, after the policy update."""
+    chain: list[BaseCallback] = []
+    if with_module:
+        chain.append(AR4ECallback(config.curiosity_epochs, config.curiosity_batch_size, seed=config.seed))
+    chain += [episode_log, checkpointer]
+    shown = make_progress_callback(progress, episode_log, config.total_timesteps)
+    chain += [shown] if shown is not None else []
+    chain += [ReportCallback(report, episode_log, report_interval)] if report is not None else []
+    return chain
+
+
 def train(
     config: TrainConfig,
     run_dir: str | os.PathLike | None = None,
@@ -163,21 +185,13 @@ def train(
             config.stats_window,
             state.elapsed_s if state else 0,
         )
-        log = episode_log
-
-        def save() -> Path:
-            return write_run_checkpoint(paths.root, model, module, log, config, config.keep_checkpoints)
-
+        save = functools.partial(
+            write_run_checkpoint, paths.root, model, module, episode_log, config, config.keep_checkpoints
+        )
         checkpointer = RunCheckpointCallback(save, config.checkpoint_freq, on_checkpoint)
-        # the module trains at rollout end before the episode log flushes and the report reads it
-        chain: list[BaseCallback] = [
-            AR4ECallback(config.curiosity_epochs, config.curiosity_batch_size, seed=config.seed)
-        ]
-        chain = chain if module is not None else []
-        chain += [episode_log, checkpointer]
-        shown = make_progress_callback(progress, episode_log, config.total_timesteps)
-        chain += [shown] if shown is not None else []
-        chain += [ReportCallback(report, episode_log, report_interval)] if report is not None else []
+        chain = _callback_chain(
+            config, module is not None, episode_log, checkpointer, progress, report, report_interval
+        )
         try:
             model.learn(
                 max(0, config.total_timesteps - model.num_timesteps),
@@ -200,5 +214,5 @@ def _close_quietly(env: object) -> None:
     """Close the envs; after Ctrl-C the engine processes may already be gone (they get the SIGINT too)."""
     try:
         env.close()  # type: ignore[attr-defined]
-    except Exception as error:  # noqa: BLE001 - a failing close must not hide the run's own outcome
+    except Exception as error:  # a failing close must not hide the run's own outcome
         warnings.warn(f"closing the envs failed: {error}", RuntimeWarning, stacklevel=2)

@@ -25,6 +25,7 @@ from sb3_ar4e.experiments import (
     read_episodes,
     read_positions,
     read_run_config,
+    summarize_episodes,
     train,
 )
 from sb3_ar4e.experiments.builders import algorithm_class
@@ -84,6 +85,8 @@ def test_run_directory_holds_config_logs_checkpoints_and_tensorboard(trained_run
     assert set(episodes["length"]) == {30}  # 120 tics / action repeat 4, no armour reached from these spawns
     assert np.all(episodes["intrinsic_return"] > 0)  # AR4E's r_i, eta 10
     assert np.all(episodes["extrinsic_return"] < 0)  # the living reward only
+    summary = summarize_episodes(trained_run / "episodes.csv", last=3)
+    assert (summary["episodes"], summary["success_ratio"], summary["mean_length"]) == (3, 0.0, 30.0)
     positions = read_positions(trained_run / "positions.csv")
     assert len(positions["x"]) == 120  # every step of both envs (position_interval 1)
     names = sorted(p.name for p in (trained_run / "checkpoints").glob("step-*"))

@@ -69,8 +69,9 @@ def plot_exploration_map(
     draw_floor_plan(axis, geometry)
     spawns = np.array(spawn_points(geometry, config.setting))
     axis.scatter(*spawns.T, marker="^", s=70, color="tab:cyan", edgecolor="black", zorder=3, label="spawn")
-    axis.scatter(*geometry.armour_position, marker="*", s=320, color="lime", edgecolor="black", zorder=3,
-                 label="armour (goal)")
+    axis.scatter(
+        *geometry.armour_position, marker="*", s=320, color="lime", edgecolor="black", zorder=3, label="armour (goal)"
+    )
     axis.set_aspect("equal")
     axis.set_xlim(x_low, x_high)
     axis.set_ylim(y_low, y_high)
