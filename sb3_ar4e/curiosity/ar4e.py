@@ -104,6 +104,7 @@ class AR4EModule(CuriosityModule):
         layout = self.layout
         self.forward_model = StateTransitionNetwork(layout.channels, layout.height, layout.width, n_codes, feature_dim)
         self.inverse_model = inverse_model(feature_dim, self.n_actions)
+        self._arm_cache: tuple[int, th.Tensor] | None = None
         self._setup_optimizer()
 
     @property
@@ -119,8 +120,21 @@ class AR4EModule(CuriosityModule):
         :return: (trunk features (B, 32, h, w), phi (B, feature_dim))
         """
         trunk = self.forward_model.trunk(images)
-        no_action = self.forward_model.arm.responses()[self.noop_code]
+        no_action = self.arm_responses()[self.noop_code]
         return trunk, self.forward_model.predict(trunk, no_action.expand(len(images), -1, -1, -1))
+
+    def arm_responses(self) -> th.Tensor:
+        """The ARM's response to every action code; without gradients it is kept until the weights change,
+        since per-step rewards would otherwise convolve the same planes twice a step.
+
+        :return: shape (n_codes, 8, h, w)
+        """
+        if th.is_grad_enabled():
+            return self.forward_model.arm.responses()
+        if self._arm_cache is None or self._arm_cache[0] != self.weights_version:
+            with th.inference_mode():
+                self._arm_cache = (self.weights_version, self.forward_model.arm.responses())
+        return self._arm_cache[1]
 
     def negative_actions(self, actions: th.Tensor) -> th.Tensor:
         """The triplet's a~: for each a_t a different action, uniform over the other n - 1.
@@ -138,7 +152,7 @@ class AR4EModule(CuriosityModule):
         :param actions: int64 codes, shape (B,)
         :return: shape (B, feature_dim)
         """
-        return self.forward_model.predict(trunk, self.forward_model.arm.responses()[actions])
+        return self.forward_model.predict(trunk, self.arm_responses()[actions])
 
     def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
         return self.reduce_features((self.predict(encoded[0], actions) - next_encoded[1]) ** 2)
