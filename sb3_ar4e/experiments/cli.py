@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import sb3_ar4e
 from sb3_ar4e.curiosity import LOSS_ROWS
 from sb3_ar4e.envs import SETTINGS
 from sb3_ar4e.experiments.config import ALGORITHMS, METHODS, ConfigMismatchError, TrainConfig, canonical_loss_row
@@ -182,6 +183,7 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("--version", action="version", version=f"sb3-ar4e {sb3_ar4e.__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     train_parser = commands.add_parser(

@@ -82,21 +82,21 @@ def initialise_from(model: BaseAlgorithm, module: CuriosityModule | None, config
     return source
 
 
-def _prepare_run_dir(config: TrainConfig, paths: RunPaths, resume: bool | str | os.PathLike) -> Path | None:
-    """Check the run directory for a new run or a resume; return the checkpoint to resume from."""
+def _checkpoint_to_resume(config: TrainConfig, paths: RunPaths, resume: bool | str | os.PathLike) -> Path | None:
+    """Check the run directory for a new run or a resume, before anything is written; return the checkpoint
+    to resume from (None for a new run)."""
     if resume is False:
         if paths.root.is_dir() and any(paths.root.iterdir()):
             raise FileExistsError(
                 f"{paths.root} already holds a run; resume it (resume=True, --resume) or pick another directory"
             )
-        write_run_config(paths.root, config)
+        if config.init_from:
+            resolve_checkpoint(config.init_from)  # names a bad --init-from before the new run exists
         return None
     read_run_config(paths.root).check_resumable(config, paths.root)
     start = latest_checkpoint(paths.root) if resume is True else resolve_checkpoint(resume)
     if start is None:
         raise RunDirError(f"{paths.root} has no checkpoint to resume from (it was stopped before its first one)")
-    discard_checkpoints_after(paths.root, read_checkpoint_state(start).num_timesteps)
-    write_run_config(paths.root, config)  # a longer budget or another device
     return start
 
 
@@ -156,7 +156,7 @@ def train(
     """
     config = config.resolved()
     paths = RunPaths.of(run_dir if run_dir is not None else default_run_dir(config))
-    start = _prepare_run_dir(config, paths, resume)
+    start = _checkpoint_to_resume(config, paths, resume)
     th.set_num_threads(config.torch_threads)
     state = read_checkpoint_state(start) if start is not None else None
     env_seed = config.seed if state is None else resume_seed(config.seed, state.num_timesteps)
@@ -170,12 +170,15 @@ def train(
         if start is not None:
             model, state = load_checkpoint(start, config, env, module)
             env.seed(env_seed)  # SB3's load re-seeds the envs with the run's seed
+            # the steps after the checkpoint are replayed: their logs and checkpoints go
             EpisodeLogCallback.truncate(paths.episodes, state.episodes_bytes)
             EpisodeLogCallback.truncate(paths.positions, state.positions_bytes)
+            discard_checkpoints_after(paths.root, state.num_timesteps)
         else:
             model = make_model(config, env)
             if config.init_from:
                 initialise_from(model, module, config)
+        write_run_config(paths.root, config)  # only once everything was built: a failed start leaves no run
         model.set_logger(configure(str(paths.tensorboard), ["tensorboard", "stdout"] if verbose else ["tensorboard"]))
 
         episode_log = EpisodeLogCallback(

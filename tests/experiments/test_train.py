@@ -20,6 +20,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from sb3_ar4e import AR4ERewardWrapper, CuriosityModule
 from sb3_ar4e.callback import find_reward_wrapper
 from sb3_ar4e.experiments import (
+    RunDirError,
     TrainingReport,
     latest_checkpoint,
     read_episodes,
@@ -196,3 +197,12 @@ def test_other_algorithms_train_and_checkpoint(tmp_path, method, algo):
     assert latest_checkpoint(run_dir).name == "step-0000000040"
     model = algorithm_class(algo).load(latest_checkpoint(run_dir) / MODEL_FILE, device="cpu")
     assert model.num_timesteps == 40
+
+
+def test_a_run_that_cannot_start_leaves_no_run_directory(tmp_path):
+    with pytest.raises(RunDirError, match="no-such-run"):
+        train(tiny_config(tmp_path, init_from=str(tmp_path / "no-such-run")), progress="none")
+    with pytest.raises(ValueError, match="frame_skip"):
+        train(tiny_config(tmp_path, env_kwargs={"frame_skip": 0}), progress="none")
+    assert not (tmp_path / "ar4e-dense-s0" / "config.json").exists()
+    assert not (tmp_path / "ar4e-finetune-dense-s0").exists()
