@@ -239,6 +239,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     plot_parser.add_argument("--window", type=int, default=100, help="episodes in the rolling mean (default: 100)")
     plot_parser.set_defaults(handler=run_plot)
+
+    from sb3_ar4e.experiments.study.cli import add_study_parser  # here: the study CLI reuses this module's types
+
+    add_study_parser(commands)
     return parser
 
 
