@@ -214,14 +214,16 @@ def build_parser() -> argparse.ArgumentParser:
         "the per-episode success indicator), mean return and length. The curiosity bonus plays no part.",
     )
     eval_parser.add_argument("run", metavar="RUN", help="a run directory")
-    eval_parser.add_argument("--episodes", type=int, default=100, help="episodes (default: 100)")
-    eval_parser.add_argument("--setting", type=_setting, choices=SETTINGS, help="default: the run's own")
+    eval_parser.add_argument("--episodes", type=int, default=100, metavar="N", help="episodes (default: 100)")
+    eval_parser.add_argument(
+        "--setting", type=_setting, choices=SETTINGS, help="setting to evaluate on (default: the run's own)"
+    )
     eval_parser.add_argument("--deterministic", action="store_true", help="greedy actions (default: sampled)")
-    eval_parser.add_argument("--n-envs", type=int, default=4, help="envs stepped together (default: 4)")
-    eval_parser.add_argument("--seed", type=int, help="env seed (default: the run's seed + 1000)")
+    eval_parser.add_argument("--n-envs", type=int, default=4, metavar="N", help="envs stepped together (default: 4)")
+    eval_parser.add_argument("--seed", type=int, metavar="N", help="env seed (default: the run's seed + 1000)")
     eval_parser.add_argument("--checkpoint", metavar="DIR", help="a checkpoint folder (default: the latest)")
     eval_parser.add_argument("--episode-timeout", type=int, metavar="TICS", help="episode length (default: 2100)")
-    eval_parser.add_argument("--device", help="torch device (default: the run's)")
+    eval_parser.add_argument("--device", metavar="DEVICE", help="torch device (default: the run's)")
     eval_parser.add_argument("--no-write", action="store_true", help="do not write evaluation-*.json into RUN")
     eval_parser.set_defaults(handler=run_evaluate)
 
@@ -233,11 +235,16 @@ def build_parser() -> argparse.ArgumentParser:
         "(Fig. 3); map-<run>.png: visited positions over the MyWayHome floor plan.",
     )
     plot_parser.add_argument("runs", nargs="+", metavar="RUN", help="run directories (e.g. runs/*-sparse-*)")
-    plot_parser.add_argument("--out", default="plots", help="folder of the PNGs (default: plots)")
+    plot_parser.add_argument("--out", default="plots", metavar="DIR", help="folder of the PNGs (default: plots)")
     plot_parser.add_argument(
-        "--what", default=",".join(PLOT_KINDS), help=f"comma-separated, among {', '.join(PLOT_KINDS)} (default: all)"
+        "--what",
+        default=",".join(PLOT_KINDS),
+        metavar="KINDS",
+        help=f"comma-separated, among {', '.join(PLOT_KINDS)} (default: all)",
     )
-    plot_parser.add_argument("--window", type=int, default=100, help="episodes in the rolling mean (default: 100)")
+    plot_parser.add_argument(
+        "--window", type=int, default=100, metavar="N", help="episodes in the rolling mean (default: 100)"
+    )
     plot_parser.set_defaults(handler=run_plot)
 
     from sb3_ar4e.experiments.study.cli import add_study_parser  # here: the study CLI reuses this module's types

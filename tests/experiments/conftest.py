@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from sb3_ar4e.envs.wad_cache import CACHE_ENV_VAR
-from sb3_ar4e.experiments import TrainConfig, train
+from sb3_ar4e.experiments import METHODS, TrainConfig, train
 from sb3_ar4e.experiments.run_dir import write_run_config
 
 #: 120 tics at action repeat 4: 30-step episodes, so a few hundred steps finish several of them.
@@ -77,7 +77,7 @@ def child_pids() -> Callable[[], set[int]]:
 def make_synthetic_run(root: Path, method: str, seed: int, setting: str = "dense", n_episodes: int = 60) -> Path:
     """A run directory with a config and episode and position logs but no checkpoint (no env needed).
 
-    Success rises from 0 to 1 over the episodes, differently per seed.
+    Success rises from 0 to 1 over the episodes, differently per method and seed.
 
     :param root: parent folder
     :param method: the run's method
@@ -88,7 +88,7 @@ def make_synthetic_run(root: Path, method: str, seed: int, setting: str = "dense
     config = TrainConfig(method=method, setting=setting, seed=seed, logdir=str(root))
     run_dir = root / config.run_name()
     write_run_config(run_dir, config)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng([seed, METHODS.index(method)])
     steps = np.cumsum(rng.integers(100, 500, n_episodes))
     success = rng.random(n_episodes) < np.linspace(0.0, 1.0, n_episodes)
     with open(run_dir / "episodes.csv", "w") as file:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import EngFormatter, MaxNLocator
 
 from sb3_ar4e.envs import SETTINGS
 from sb3_ar4e.experiments.episodes import read_episodes
@@ -109,7 +110,7 @@ def plot_learning_curves(
         method = next(run.method for run in runs if run.label == label)
         base = METHOD_COLOURS[method]
         colours[label] = base if base not in colours.values() else next(spare, "black")
-    figure = Figure(figsize=(4.2 * len(settings) + 0.6, 6.4), layout="constrained")
+    figure = Figure(figsize=(4.8 * len(settings) + 0.6, 6.8), layout="constrained")
     axes = figure.subplots(2, len(settings), squeeze=False, sharex="col")
     for column, setting in enumerate(settings):
         top, bottom = axes[0, column], axes[1, column]
@@ -126,7 +127,10 @@ def plot_learning_curves(
                 seeds = f" ({len(group)} seeds)" if len(group) > 1 else ""
                 axis.plot(grid, mean, color=colours[label], label=label + seeds, linewidth=1.6)
                 if len(group) > 1:
-                    axis.fill_between(grid, mean - std, mean + std, color=colours[label], alpha=0.2, linewidth=0)
+                    low, high = mean - std, mean + std
+                    if attribute == "successes":  # a ratio's band stays in [0, 1]
+                        low, high = np.clip(low, 0, 1), np.clip(high, 0, 1)
+                    axis.fill_between(grid, low, high, color=colours[label], alpha=0.2, linewidth=0)
         top.set_title(f"({'abc'[SETTINGS.index(setting)]}) {setting.replace('_', ' ')}")
         top.set_ylabel("extrinsic return per episode")
         bottom.set_ylabel(f"success ratio (last {window} episodes)")
@@ -135,11 +139,14 @@ def plot_learning_curves(
         bottom.set_xlim(left=0)
         for axis in (top, bottom):
             axis.grid(alpha=0.3)
-            axis.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
-        if top.lines:
-            top.legend(loc="upper left", fontsize="small")
-        else:
+            axis.xaxis.set_major_formatter(EngFormatter(sep=""))  # 20k, 2M
+            axis.xaxis.set_major_locator(MaxNLocator(5))
+        if not top.lines:
             top.text(0.5, 0.5, "no finished episode yet", transform=top.transAxes, ha="center", color="0.4")
+    handles = {line.get_label(): line for axis in axes[0] for line in axis.lines}  # each label once
+    figure.legend(
+        handles.values(), handles.keys(), loc="outside lower center", ncols=max(1, min(len(handles), 2 * len(settings)))
+    )
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(out_path, dpi=110)
