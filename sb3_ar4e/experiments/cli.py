@@ -116,7 +116,11 @@ def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def run_train(args: argparse.Namespace) -> int:
-    """The ``train`` command."""
+    """The ``train`` command.
+
+    :param args: its parsed arguments
+    :return: the exit status
+    """
     overrides = config_overrides(args)
     if args.resume:
         base = read_run_config(args.resume).to_dict()
@@ -144,7 +148,11 @@ def run_train(args: argparse.Namespace) -> int:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-    """The ``evaluate`` command."""
+    """The ``evaluate`` command.
+
+    :param args: its parsed arguments
+    :return: the exit status
+    """
     env_kwargs = {"episode_timeout": args.episode_timeout} if args.episode_timeout else None
     result = evaluate_run(
         args.run,
@@ -165,7 +173,11 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
 
 def run_plot(args: argparse.Namespace) -> int:
-    """The ``plot`` command."""
+    """The ``plot`` command.
+
+    :param args: its parsed arguments
+    :return: the exit status
+    """
     kinds = [kind.strip() for kind in args.what.split(",") if kind.strip()]
     written = plot_runs(args.runs, args.out, kinds=kinds, window=args.window)
     print(f"Wrote {len(written)} picture(s) to {args.out}:")
@@ -178,8 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The ``python -m sb3_ar4e`` parser with its subcommands."""
     parser = argparse.ArgumentParser(
         prog="python -m sb3_ar4e",
-        description="AR4E curiosity (Oh & Cavallaro) for Stable-Baselines3: train, evaluate and plot the "
-        "paper's AR4E / ICM / A2C comparison on VizDoom MyWayHome.",
+        description="AR4E curiosity (Oh & Cavallaro) for Stable-Baselines3: train, evaluate and plot\n"
+        "the paper's AR4E / ICM / A2C comparison on VizDoom MyWayHome.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -189,8 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser = commands.add_parser(
         "train",
         help="train one run and write its run directory",
-        description="Train one run (method x setting x seed); paper defaults except the budget. "
-        "Checkpoints every --checkpoint-freq steps, at the end and on Ctrl-C.",
+        description="Train one run (method x setting x seed) with the paper's defaults except the budget.\n"
+        "Checkpoints every --checkpoint-freq steps, at the end and on Ctrl-C; --resume continues one.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

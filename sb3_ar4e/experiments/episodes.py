@@ -179,7 +179,11 @@ class EpisodeLogCallback(BaseCallback):
 
 
 def count_rows(path: str | os.PathLike) -> int:
-    """Complete data rows of a CSV with a header (0 for a missing file)."""
+    """Complete data rows of a CSV with a header.
+
+    :param path: the CSV
+    :return: the count (0 for a missing file)
+    """
     if not os.path.exists(path):
         return 0
     with open(path, "rb") as file:
