@@ -210,9 +210,10 @@ def run_study_command(args: argparse.Namespace) -> int:
     for outcome in failed:
         print(f"{outcome.name}: {outcome.status}\n{outcome.error or ''}".rstrip(), file=sys.stderr)
     if failed:
+        errors = sum(o.status == "error" for o in failed)
         print(
-            f"{len(failed)} of {len(outcomes)} trials did not finish; after a fix, resume with: "
-            f"python -m sb3_ar4e study --resume {study_dir}",
+            f"{len(failed)} of {len(outcomes)} trials did not finish ({errors} failed); "
+            f"resume with: python -m sb3_ar4e study --resume {study_dir}",
             file=sys.stderr,
         )
     return 1 if failed else 0
