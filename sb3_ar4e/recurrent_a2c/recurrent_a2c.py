@@ -316,5 +316,5 @@ class RecurrentA2C(OnPolicyAlgorithm):
         )
 
     def _excluded_save_params(self) -> list[str]:
-        # rebuilt as zeros by _setup_model on load; a loaded model starts new episodes
+        # tensors, not pickled: a loaded model starts from zero LSTM states (_setup_model), as RecurrentPPO
         return [*super()._excluded_save_params(), "_last_lstm_states"]
