@@ -105,11 +105,14 @@ def plot_learning_curves(
     settings = [s for s in SETTINGS if any(run.setting == s for run in runs)]
     labels = list(dict.fromkeys(run.label for run in runs))
     colours: dict[str, str] = {}
+    styles: dict[str, str] = {}
     spare = iter(_OTHER_COLOURS)
     for label in labels:
         method = next(run.method for run in runs if run.label == label)
         base = METHOD_COLOURS[method]
         colours[label] = base if base not in colours.values() else next(spare, "black")
+        # a method's variants (loss rows, fine-tuning) are dashed, so equal curves stay told apart
+        styles[label] = "-" if colours[label] == base else "--"
     figure = Figure(figsize=(4.8 * len(settings) + 0.6, 6.8), layout="constrained")
     axes = figure.subplots(2, len(settings), squeeze=False, sharex="col")
     for column, setting in enumerate(settings):
@@ -125,7 +128,7 @@ def plot_learning_curves(
                     warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns before the first episode
                     mean, std = np.nanmean(curves, axis=0), np.nanstd(curves, axis=0)
                 seeds = f" ({len(group)} seeds)" if len(group) > 1 else ""
-                axis.plot(grid, mean, color=colours[label], label=label + seeds, linewidth=1.6)
+                axis.plot(grid, mean, color=colours[label], linestyle=styles[label], label=label + seeds, linewidth=1.6)
                 if len(group) > 1:
                     low, high = mean - std, mean + std
                     if attribute == "successes":  # a ratio's band stays in [0, 1]
