@@ -208,7 +208,10 @@ def run_study_command(args: argparse.Namespace) -> int:
     _print_report(study_dir, args)
     failed = [o for o in outcomes if o.status != "finished"]
     for outcome in failed:
-        print(f"{outcome.name}: {outcome.status}\n{outcome.error or ''}".rstrip(), file=sys.stderr)
+        where = f" (traceback: {outcome.error_file})" if outcome.error_file else ""
+        print(
+            f"{outcome.name}: {outcome.status}{': ' + outcome.error if outcome.error else ''}{where}", file=sys.stderr
+        )
     if failed:
         errors = sum(o.status == "error" for o in failed)
         print(

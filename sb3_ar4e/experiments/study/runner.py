@@ -40,13 +40,15 @@ class TrialOutcome:
 
     :param name: the cell's run name
     :param status: ``finished``, ``error`` or ``unfinished`` (stopped, or not started yet)
-    :param error: the trial's error (type and message) when it failed
+    :param error: the error a failed trial raised (type and message)
+    :param error_file: Tune's file with that error's traceback
     :param metrics: its last report (steps, extrinsic_return, success_ratio, steps_per_second, ...)
     """
 
     name: str
     status: str
     error: str | None = None
+    error_file: str | None = None
     metrics: dict[str, Any] = field(default_factory=dict)
 
 
@@ -90,7 +92,10 @@ def _new_tuner(paths: StudyPaths, spec: StudySpec) -> Any:
         _trainable(paths, spec),
         param_space={"run": tune.grid_search(spec.names())},
         tune_config=tune.TuneConfig(
-            max_concurrent_trials=spec.max_concurrent, trial_name_creator=trial_name, trial_dirname_creator=trial_name
+            max_concurrent_trials=spec.max_concurrent,
+            trial_name_creator=trial_name,
+            trial_dirname_creator=trial_name,
+            reuse_actors=spec.reuse_actors,
         ),
         run_config=tune.RunConfig(
             name=paths.tune.name,
@@ -102,13 +107,17 @@ def _new_tuner(paths: StudyPaths, spec: StudySpec) -> Any:
     )
 
 
-def _outcome(result: Any) -> TrialOutcome:
+def _outcome(result: Any, budgets: dict[str, int]) -> TrialOutcome:
     name = str(result.config.get("run", Path(result.path).name)) if result.config else Path(result.path).name
     metrics = {key: value for key, value in (result.metrics or {}).items() if not isinstance(value, dict)}
     if result.error is not None:
-        lines = traceback.format_exception_only(type(result.error), result.error)
-        return TrialOutcome(name, "error", "".join(lines).strip(), metrics)
-    return TrialOutcome(name, "finished" if metrics.get("done") else "unfinished", None, metrics)
+        cause = getattr(result.error, "cause", None) or result.error  # Ray wraps the trial's own exception
+        message = "".join(traceback.format_exception_only(type(cause), cause)).strip()
+        error_file = Path(result.path) / "error.txt"
+        return TrialOutcome(name, "error", message, str(error_file) if error_file.is_file() else None, metrics)
+    # by its step count: Tune's "done" flag is not in the state a restored experiment reads back
+    finished = int(metrics.get("steps", -1)) >= budgets.get(name, 0)
+    return TrialOutcome(name, "finished" if finished else "unfinished", metrics=metrics)
 
 
 def write_outcomes(paths: StudyPaths, outcomes: list[TrialOutcome]) -> Path:
@@ -181,7 +190,8 @@ def run_study(
             write_spec(paths.root, spec)
             tuner = _new_tuner(paths, spec)
         results = tuner.fit()
-    outcomes = [_outcome(result) for result in results]
+    budgets = {name: config.total_timesteps for name, config in zip(spec.names(), spec.configs, strict=True)}
+    outcomes = [_outcome(result, budgets) for result in results]
     order = {name: index for index, name in enumerate(spec.names())}
     outcomes.sort(key=lambda outcome: order.get(outcome.name, len(order)))
     write_outcomes(paths, outcomes)

@@ -82,6 +82,8 @@ class StudySpec:
     :param max_failures: Tune retries of a failing trial, each from its latest checkpoint
     :param keep_tune_checkpoints: Tune checkpoints kept per trial
     :param window: episodes in the report's rolling success ratio
+    :param reuse_actors: run a trial in the process of a finished one (saves its start and imports; ``train``
+        builds everything else anew)
     """
 
     configs: list[TrainConfig]
@@ -92,6 +94,7 @@ class StudySpec:
     max_failures: int = 0
     keep_tune_checkpoints: int = 2
     window: int = 100
+    reuse_actors: bool = True
 
     def __post_init__(self) -> None:
         if not self.configs:
