@@ -35,7 +35,7 @@ import numpy as np
 import torch as th
 from sb3_contrib import RecurrentPPO
 from stable_baselines3 import A2C
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -110,15 +110,17 @@ class RolloutTimer(BaseCallback):
         return not self.done
 
 
-def measure(model: OnPolicyAlgorithm, seconds: float) -> float:
+def measure(model: OnPolicyAlgorithm, seconds: float, callback: BaseCallback | None = None) -> float:
     """Training steps per second (env steps summed over envs) over about ``seconds``.
 
     :param model: a model that has already learned (so its env is reset)
     :param seconds: wall time of the measurement
+    :param callback: trained along, e.g. an ``AR4ECallback`` (its cost is part of the rate)
     :return: steps per second
     """
     timer = RolloutTimer(seconds)
-    model.learn(10**12, callback=timer, reset_num_timesteps=False, log_interval=None)  # type: ignore[arg-type]
+    callbacks = CallbackList([callback, timer]) if callback is not None else timer
+    model.learn(10**12, callback=callbacks, reset_num_timesteps=False, log_interval=None)  # type: ignore[arg-type]
     return timer.steps / timer.elapsed
 
 

@@ -111,13 +111,12 @@ def test_step_before_reset_and_no_recording_are_named(scripted_venv):
 
 def test_reward_stream_reuses_encodings_and_matches_the_plain_reward(scripted_venv):
     env = AR4ERewardWrapper(scripted_venv)
-    calls = []
-    encode = env.module.encode
-    env.module.encode = lambda images: calls.append(len(images)) or encode(images)
+    encoded_frames = []
+    env.module.forward_model.trunk.register_forward_hook(lambda m, args, out: encoded_frames.append(len(args[0])))
     steps = run(env, 9)
-    # One encode of the reset frames, then one per step for s_t+1, plus one per step where episodes ended.
-    n_steps_with_ends = sum(bool(dones.any()) for _, _, _, dones, _ in steps)
-    assert len(calls) == 1 + 9 + n_steps_with_ends
+    # The reset frames once, then per step s_t+1 only, plus the reset frames where episodes ended.
+    n_ends = sum(int(dones.sum()) for _, _, _, dones, _ in steps)
+    assert sum(encoded_frames) == 2 + 9 * 2 + n_ends
     obs, actions, next_obs = env.pop_transitions().batch()
     plain = env.module.intrinsic_reward(obs, actions, next_obs)
     streamed = np.concatenate([[info["intrinsic_reward"] for info in infos] for *_, infos in steps])

@@ -157,6 +157,16 @@ class AR4EModule(CuriosityModule):
     def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
         return self.reduce_features((self.predict(encoded[0], actions) - next_encoded[1]) ** 2)
 
+    def error_and_next_encoding(
+        self, encoded: Encoding, actions: th.Tensor, next_images: th.Tensor
+    ) -> tuple[th.Tensor, Encoding]:
+        # f(s_t, a_t) and phi(s_t+1) = f(s_t+1, no action) in one batched pass of the fused head.
+        batch = len(actions)
+        next_trunk = self.forward_model.trunk(next_images)
+        codes = th.cat([actions, th.full_like(actions, self.noop_code)])
+        prediction, next_features = self.predict(th.cat([encoded[0], next_trunk]), codes).split(batch)
+        return self.reduce_features((prediction - next_features) ** 2), (next_trunk, next_features)
+
     def compute_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
         (trunk, features), next_features = encoded, next_encoded[1]
         batch = len(actions)

@@ -152,6 +152,20 @@ class CuriosityModule(nn.Module, ABC):
         :return: the loss and its parts
         """
 
+    def error_and_next_encoding(
+        self, encoded: Encoding, actions: th.Tensor, next_images: th.Tensor
+    ) -> tuple[th.Tensor, Encoding]:
+        """The prediction error of (s_t, a_t, s_t+1) and the encoding of s_t+1, from s_t's encoding: the
+        per-step reward path, where s_t+1's encoding serves as s_t's at the next step.
+
+        :param encoded: :meth:`encode` of s_t
+        :param actions: int64 a_t, shape (B,)
+        :param next_images: network input of s_t+1
+        :return: the error, shape (B,), and :meth:`encode` of s_t+1
+        """
+        next_encoded = self.encode(next_images)
+        return self.prediction_error(encoded, actions, next_encoded), next_encoded
+
     @property
     def weights_version(self) -> int:
         """Changes whenever the weights do (a training step or a state load): cached encodings expire."""

@@ -47,8 +47,10 @@ class IntrinsicRewardStream:
         with th.inference_mode():
             if self._encoded is None or self._version != module.weights_version:
                 self._encoded = module.encode_observations(observations)
-            next_encoded = module.encode_observations(next_observations)
-            error = module.prediction_error(self._encoded, module.action_tensor(actions), next_encoded)
+            next_images = module.layout.to_tensor(next_observations, module.device)
+            error, next_encoded = module.error_and_next_encoding(
+                self._encoded, module.action_tensor(actions), next_images
+            )
             if len(done_rows):
                 rows = th.as_tensor(done_rows, device=module.device)
                 reset_encoded = module.encode_observations(new_observations[done_rows])
