@@ -54,7 +54,7 @@ def tiny_config(logdir: Path, **changes) -> TrainConfig:
 
 @pytest.fixture(scope="session")
 def trained_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """An AR4E run of 120 dense steps with checkpoints at 40, 80 and 120 (read-only for the tests)."""
+    """An AR4E run of 120 dense steps with checkpoints at 40, 80 and 120 (shared: tests only add files to it)."""
     return train(tiny_config(tmp_path_factory.mktemp("runs")), progress="none")
 
 
