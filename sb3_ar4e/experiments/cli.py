@@ -26,8 +26,8 @@ EPILOG = """examples:
   python -m sb3_ar4e evaluate runs/ar4e-dense-s0 --episodes 100 --setting sparse
   python -m sb3_ar4e plot runs/*-dense-* --out plots/
 
-Each train run writes runs/<method>-<setting>-s<seed>/: config.json, episodes.csv, positions.csv,
-checkpoints/ and tensorboard/ (tensorboard --logdir runs)."""
+Each train run writes runs/<method>-<setting>-s<seed>/: config.json, episodes.csv,
+positions.csv, checkpoints/ and tensorboard/ (tensorboard --logdir runs)."""
 
 
 def _setting(value: str) -> str:
