@@ -60,10 +60,11 @@ class StudyPaths:
 
 
 def default_cpus_per_trial(config: TrainConfig) -> float:
-    """CPUs Tune reserves for a trial: its torch threads. The ViZDoom engines need no core of their own:
-    ``make_action`` blocks, so a DummyVecEnv steps its games one after another while the trainer waits,
-    and the trainer and its engines keep about one core busy whatever ``n_envs`` is (measured with 1-8 envs:
-    engines use about 6% of a trial's CPU time, the training process the rest).
+    """CPUs Tune reserves for a trial: its torch threads, 1 by default. The ViZDoom engines need no core of
+    their own: ``make_action`` blocks, so a DummyVecEnv steps its games one after another while the trainer
+    waits. Measured on a 2-core machine (time on a CPU plus time runnable, from ``/proc/*/schedstat``, so
+    other load does not hide demand): an AR4E run demands 1.04, 1.07, 1.04 and 0.99 cores with 1, 2, 8 and
+    16 envs (engines 4-12% of its CPU time), a run without curiosity 0.8. One trial per core, then.
 
     :param config: the trial's config
     """
