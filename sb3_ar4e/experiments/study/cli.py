@@ -13,7 +13,7 @@ from sb3_ar4e.experiments.cli import _assignment, config_overrides
 from sb3_ar4e.experiments.config import ALGORITHMS, DEFAULT_LOSSES, METHODS, TrainConfig
 from sb3_ar4e.experiments.plotting import PLOT_KINDS
 from sb3_ar4e.experiments.study.grid import build_grid, parse_list, parse_seeds
-from sb3_ar4e.experiments.study.spec import DEFAULT_REPORT_INTERVAL, StudyError, StudyPaths, StudySpec
+from sb3_ar4e.experiments.study.spec import DEFAULT_REPORT_INTERVAL, StudyError, StudyPaths, StudySpec, read_spec
 
 EPILOG = """examples:
   python -m sb3_ar4e study --methods ar4e,icm,none --settings dense,sparse,very_sparse \\
@@ -77,7 +77,13 @@ def add_study_parser(commands: Any) -> argparse.ArgumentParser:
         f"(default: {DEFAULT_LOSSES})",
     )
     train = parser.add_argument_group("every cell's training (train's options)")
-    train.add_argument("--timesteps", type=int, dest="total_timesteps", metavar="N", help="env steps per run")
+    train.add_argument(
+        "--timesteps",
+        type=int,
+        dest="total_timesteps",
+        metavar="N",
+        help=f"env steps per run (default: {TrainConfig.total_timesteps:,})",
+    )
     train.add_argument("--n-envs", type=int, metavar="N", help=f"envs per run (default: {TrainConfig.n_envs})")
     train.add_argument("--algo", choices=ALGORITHMS, help=f"RL algorithm (default: {TrainConfig.algo})")
     train.add_argument("--device", help="torch device (default: auto, a trial's GPU when it has one)")
@@ -119,8 +125,13 @@ def add_study_parser(commands: Any) -> argparse.ArgumentParser:
     tune.add_argument("--restart-errored", action="store_true", help="with --resume: failed trials start over")
     tune.add_argument("--dry-run", action="store_true", help="print the grid and exit (needs no Ray)")
     out = parser.add_argument_group("report")
-    out.add_argument("--window", type=int, help="episodes of the rolling success ratio (default: 100)")
-    out.add_argument("--plots", default="curves", help=f"plot kinds, among {', '.join(PLOT_KINDS)} (default: curves)")
+    out.add_argument("--window", type=int, metavar="N", help="episodes of the rolling success ratio (default: 100)")
+    out.add_argument(
+        "--plots",
+        default="curves",
+        metavar="KINDS",
+        help=f"plot kinds, among {', '.join(PLOT_KINDS)} (default: curves)",
+    )
     parser.set_defaults(handler=run_study_command)
     return parser
 
@@ -175,7 +186,7 @@ def run_study_command(args: argparse.Namespace) -> int:
     :param args: parsed options
     :return: 0 when every trial finished, 1 when one failed or is unfinished, 2 on bad input
     """
-    from sb3_ar4e.experiments.study.runner import run_study
+    from sb3_ar4e.experiments.study.runner import require_ray, run_study
 
     if args.report:
         _print_report(args.report, args)
@@ -185,11 +196,17 @@ def run_study_command(args: argparse.Namespace) -> int:
         if given:
             raise StudyError(f"--resume continues the study as its study.json defines it; drop {', '.join(given)}")
         spec, study_dir = None, args.resume
+        print(f"Resuming the study in {study_dir}: " + describe(read_spec(study_dir)), flush=True)
     else:
         spec, study_dir = spec_from_args(args), args.out
         print(("Dry run: " if args.dry_run else f"Study in {study_dir}: ") + describe(spec), flush=True)
         if args.dry_run:
             return 0
+    try:
+        require_ray()
+    except ModuleNotFoundError as error:
+        print(f"python -m sb3_ar4e study: error: {error}", file=sys.stderr)
+        return 2
     try:
         outcomes = run_study(
             study_dir,
@@ -199,9 +216,6 @@ def run_study_command(args: argparse.Namespace) -> int:
             address=args.address,
             num_cpus=args.num_cpus,
         )
-    except ModuleNotFoundError as error:
-        print(f"python -m sb3_ar4e study: error: {error}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print(f"Interrupted. Resume with: python -m sb3_ar4e study --resume {study_dir}", file=sys.stderr)
         return 130
