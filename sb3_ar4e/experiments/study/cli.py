@@ -204,7 +204,7 @@ def run_study_command(args: argparse.Namespace) -> int:
             return 0
     try:
         require_ray()
-    except ModuleNotFoundError as error:
+    except ImportError as error:
         print(f"python -m sb3_ar4e study: error: {error}", file=sys.stderr)
         return 2
     try:

@@ -15,22 +15,25 @@ from typing import Any
 from sb3_ar4e.experiments.run_dir import write_atomic
 from sb3_ar4e.experiments.study.spec import StudyError, StudyPaths, StudySpec, read_spec, write_spec
 
-INSTALL_HINT = 'pip install "sb3-ar4e[study]"  (or: pip install "ray[tune]>=2.9")'
+INSTALL_HINT = 'pip install "sb3-ar4e[study]"  (or: pip install "ray[tune]>=2.41")'
 
 
 def require_ray() -> Any:
     """Import Ray, or say how to install it.
 
-    :raises ModuleNotFoundError: with the install command, when Ray Tune is missing
+    :raises ImportError: with the install command, when Ray Tune is missing or older than 2.41 (the first
+        with ``ray.tune.report``, ``ray.tune.Checkpoint`` and ``ray.tune.RunConfig``)
     :return: the ``ray`` module
     """
     try:
         import ray
-        import ray.tune  # noqa: F401 - ray[tune]'s extra dependencies, not only ray's core
+        import ray.tune  # ray[tune]'s extra dependencies, not only ray's core
     except ImportError as error:
-        raise ModuleNotFoundError(
+        raise ImportError(
             f"studies run on Ray Tune, which is not installed ({error}). Install it with: {INSTALL_HINT}"
         ) from error
+    if not all(hasattr(ray.tune, name) for name in ("report", "Checkpoint", "get_checkpoint", "RunConfig")):
+        raise ImportError(f"studies need Ray Tune 2.41 or later, this is Ray {ray.__version__}: {INSTALL_HINT}")
     return ray
 
 

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import shutil
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -142,6 +143,16 @@ def test_study_without_ray_says_how_to_install_it(tmp_path, monkeypatch, capsys)
     assert status == 2
     assert 'pip install "sb3-ar4e[study]"' in err
     assert not (tmp_path / "s").exists()
+
+
+def test_study_with_a_ray_older_than_2_41_says_so(tmp_path, monkeypatch, capsys):
+    old_ray, old_tune = types.ModuleType("ray"), types.ModuleType("ray.tune")  # Ray 2.40 has no ray.tune.report
+    old_ray.__version__, old_ray.tune = "2.40.0", old_tune
+    monkeypatch.setitem(sys.modules, "ray", old_ray)
+    monkeypatch.setitem(sys.modules, "ray.tune", old_tune)
+    status, _, err = run_cli(capsys, "study", "--out", str(tmp_path / "s"), "--methods", "none", "--seeds", "0")
+    assert status == 2
+    assert "Ray Tune 2.41 or later, this is Ray 2.40.0" in err and "sb3-ar4e[study]" in err
 
 
 def test_study_help_and_dry_run(capsys, tmp_path):
