@@ -6,7 +6,6 @@ from __future__ import annotations
 import copy
 import os
 import pickle
-import tempfile
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
@@ -18,6 +17,7 @@ from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.utils import get_device
 from torch import nn
 
+from sb3_ar4e.atomic import atomic_open
 from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
 from sb3_ar4e.networks import count_parameters
 
@@ -338,18 +338,8 @@ class CuriosityModule(nn.Module, ABC):
 
         :param path: destination file
         """
-        path = os.fspath(path)
-        directory = os.path.dirname(os.path.abspath(path))
-        os.makedirs(directory, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".curiosity-", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as file:
-                th.save(self.get_state(), file)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.remove(tmp)
-            raise
+        with atomic_open(path, "wb") as file:
+            th.save(self.get_state(), file)
 
     def restore(self, path: str | os.PathLike) -> None:
         """Load weights, optimizer and reward statistics saved by :meth:`save` into this module.

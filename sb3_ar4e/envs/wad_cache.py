@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import hashlib
 import os
-import tempfile
 from pathlib import Path
 
+from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.envs.wad import patch_spawn_range, shipped_wad_path
 
 CACHE_ENV_VAR = "SB3_AR4E_CACHE"
@@ -34,19 +34,6 @@ def _sha256_of_file(path: Path) -> str | None:
         return hashlib.sha256(path.read_bytes()).hexdigest()
     except OSError:
         return None
-
-
-def _write_atomically(target: Path, data: bytes) -> None:
-    file_descriptor, temp_name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(file_descriptor, "wb") as temp_file:
-            temp_file.write(data)
-            temp_file.flush()
-            os.fsync(temp_file.fileno())
-        os.replace(temp_name, target)
-    except BaseException:
-        Path(temp_name).unlink(missing_ok=True)
-        raise
 
 
 def patched_wad_path(
@@ -74,7 +61,7 @@ def patched_wad_path(
         return target
     try:
         directory.mkdir(parents=True, exist_ok=True)
-        _write_atomically(target, patched)
+        write_atomic(target, patched)
     except OSError as error:
         raise OSError(
             f"cannot write the patched MyWayHome WAD to {directory} ({error}); "

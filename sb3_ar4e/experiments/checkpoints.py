@@ -23,11 +23,12 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv
 
+from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.curiosity import CuriosityModule
 from sb3_ar4e.experiments.builders import algorithm_class
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
-from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, write_atomic
+from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
 
 MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
 LATEST_FILE = "latest"

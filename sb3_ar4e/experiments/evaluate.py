@@ -14,10 +14,11 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.type_aliases import PolicyPredictor
 from stable_baselines3.common.vec_env import VecEnv
 
+from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.envs import normalize_setting
 from sb3_ar4e.experiments.builders import make_env
 from sb3_ar4e.experiments.checkpoints import load_checkpoint, resolve_checkpoint
-from sb3_ar4e.experiments.run_dir import RunPaths, read_run_config, write_atomic
+from sb3_ar4e.experiments.run_dir import RunPaths, read_run_config
 
 
 @dataclass

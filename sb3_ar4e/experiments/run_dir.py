@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.experiments.config import TrainConfig
 
 
@@ -62,28 +62,6 @@ class RunPaths:
         :param deterministic: greedy or sampled actions
         """
         return self.root / f"evaluation-{setting}-{'deterministic' if deterministic else 'stochastic'}.json"
-
-
-def write_atomic(path: str | os.PathLike, text: str) -> None:
-    """Write a text file through a temporary file and a rename, so a reader never sees half of it.
-
-    :param path: destination
-    :param text: content
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-", suffix=".tmp")
-    try:
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a run's files are for everyone who reads the runs
-        with os.fdopen(fd, "w") as file:
-            file.write(text)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
 
 
 def write_run_config(run_dir: str | os.PathLike, config: TrainConfig) -> Path:
