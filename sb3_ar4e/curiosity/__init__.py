@@ -1,7 +1,8 @@
 """Curiosity modules: AR4E and the ICM baseline, behind one interface."""
 
 from sb3_ar4e.curiosity.ar4e import LOSS_ROWS, AR4EModule, parse_loss_row
-from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule
+from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.icm import ICMModule
+from sb3_ar4e.curiosity.loss import CuriosityLoss
 
 __all__ = ["LOSS_ROWS", "AR4EModule", "CuriosityLoss", "CuriosityModule", "ICMModule", "parse_loss_row"]

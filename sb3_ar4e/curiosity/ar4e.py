@@ -9,7 +9,9 @@ import torch as th
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule, Encoding
+from sb3_ar4e.curiosity.base import CuriosityModule
+from sb3_ar4e.curiosity.encoding import Encoding
+from sb3_ar4e.curiosity.loss import CuriosityLoss
 from sb3_ar4e.networks import StateTransitionNetwork, inverse_model
 
 #: Table III's rows: name -> (forward terms, inverse model on). "L_F" is L_F1 + gamma * L_F2.

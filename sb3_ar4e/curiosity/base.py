@@ -7,7 +7,6 @@ import copy
 import os
 import pickle
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -18,45 +17,12 @@ from stable_baselines3.common.utils import get_device
 from torch import nn
 
 from sb3_ar4e.atomic import atomic_open
+from sb3_ar4e.curiosity.encoding import Encoding, select
+from sb3_ar4e.curiosity.loss import CuriosityLoss
 from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
 from sb3_ar4e.networks import count_parameters
 
 FEATURE_REDUCTIONS = ("sum", "mean")
-
-#: Per-state tensors a module computes once and shares between transitions (see ``CuriosityModule.encode``).
-Encoding = tuple[th.Tensor, ...]
-
-
-def select(encoded: Encoding, rows: th.Tensor | slice) -> Encoding:
-    """Some rows of an encoding.
-
-    :param encoded: per-state tensors
-    :param rows: indices or a slice
-    :return: the same tensors, those rows only
-    """
-    return tuple(tensor[rows] for tensor in encoded)
-
-
-@dataclass
-class CuriosityLoss:
-    """A module's loss on a batch, with its parts (all scalar tensors).
-
-    :param total: the loss that is minimised (eq. 8 for AR4E)
-    :param forward_regression: L_F1, the mean squared feature distance of the prediction (eq. 3)
-    :param forward_triplet: L_F2, the triplet ranking loss (eq. 5); zero for ICM
-    :param inverse: L_I, the inverse model's cross-entropy
-    :param inverse_accuracy: fraction of actions the inverse model classifies right
-    """
-
-    total: th.Tensor
-    forward_regression: th.Tensor
-    forward_triplet: th.Tensor
-    inverse: th.Tensor
-    inverse_accuracy: th.Tensor
-
-    def as_floats(self) -> dict[str, float]:
-        """:return: every part as a python float, keyed by name"""
-        return {name: float(value.detach()) for name, value in vars(self).items()}
 
 
 class CuriosityModule(nn.Module, ABC):

@@ -9,7 +9,9 @@ import torch.nn.functional as F
 from gymnasium import spaces
 from torch import nn
 
-from sb3_ar4e.curiosity.base import CuriosityLoss, CuriosityModule, Encoding
+from sb3_ar4e.curiosity.base import CuriosityModule
+from sb3_ar4e.curiosity.encoding import Encoding
+from sb3_ar4e.curiosity.loss import CuriosityLoss
 from sb3_ar4e.networks import UniverseHead, inverse_model
 
 

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import torch as th
 
-from sb3_ar4e.curiosity.base import CuriosityModule, Encoding
+from sb3_ar4e.curiosity.base import CuriosityModule
+from sb3_ar4e.curiosity.encoding import Encoding
 
 
 class IntrinsicRewardStream:
