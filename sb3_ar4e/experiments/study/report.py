@@ -8,8 +8,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.experiments.plotting import plot_runs
-from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, write_atomic
+from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
 from sb3_ar4e.experiments.study.runner import TrialOutcome, read_outcomes
 from sb3_ar4e.experiments.study.spec import StudyPaths, read_spec
 from sb3_ar4e.experiments.study.tables import RunRow, cell_rows, read_run_row, runs_csv, success_csv, success_markdown

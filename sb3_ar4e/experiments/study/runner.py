@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sb3_ar4e.experiments.run_dir import write_atomic
+from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.experiments.study.spec import StudyError, StudyPaths, StudySpec, read_spec, write_spec
 
 INSTALL_HINT = 'pip install "sb3-ar4e[study]"  (or: pip install "ray[tune]>=2.41")'

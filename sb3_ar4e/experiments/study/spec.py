@@ -8,8 +8,8 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.experiments.config import TrainConfig
-from sb3_ar4e.experiments.run_dir import write_atomic
 
 #: Env steps between two Tune reports without a checkpoint (a checkpoint always reports too).
 DEFAULT_REPORT_INTERVAL = 5_000
