@@ -22,9 +22,9 @@ def make_my_way_home_vec_env(
 ) -> VecEnv:
     """``n_envs`` monitored MyWayHome envs, with ``success`` in Monitor's episode info.
 
-    The default is :class:`DummyVecEnv`: every ``DoomGame`` already runs in its own engine process,
-    so one Python process stepping eight games runs them in parallel, and SubprocVecEnv's extra
-    pipes only cost time (``benchmarks/env_throughput.py`` measures both).
+    The default is :class:`DummyVecEnv`, from measurements (``benchmarks/env_throughput.py``): every
+    ``DoomGame`` runs in its own engine process and steps fast, so SubprocVecEnv's pipes cost more than
+    its parallelism gains on a small machine (about 1,070 against 2,460 steps/s with 8 envs on 2 cores).
 
     :param setting: ``"dense"``, ``"sparse"`` or ``"very_sparse"``
     :param n_envs: number of envs
