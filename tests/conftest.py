@@ -2,11 +2,30 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv
+
+from sb3_ar4e.envs.wad_cache import CACHE_ENV_VAR
+
+
+@pytest.fixture(autouse=True, scope="session")
+def isolated_wad_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """Keep the patched sparse WADs in a temporary folder for the session, leaving ~/.cache alone."""
+    cache_dir = tmp_path_factory.mktemp("wad_cache")
+    previous = os.environ.get(CACHE_ENV_VAR)
+    os.environ[CACHE_ENV_VAR] = str(cache_dir)
+    yield cache_dir
+    if previous is None:
+        os.environ.pop(CACHE_ENV_VAR, None)
+    else:
+        os.environ[CACHE_ENV_VAR] = previous
 
 
 class ScriptedImageEnv(gym.Env):

@@ -6,25 +6,10 @@ from __future__ import annotations
 import glob
 import os
 from collections.abc import Callable, Iterator
-from pathlib import Path
 
 import pytest
 
 from sb3_ar4e.envs import MyWayHomeEnv
-from sb3_ar4e.envs.wad_cache import CACHE_ENV_VAR
-
-
-@pytest.fixture(autouse=True, scope="session")
-def isolated_wad_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """Point the WAD cache at a temporary folder for the whole session, leaving ~/.cache alone."""
-    cache_dir = tmp_path_factory.mktemp("wad_cache")
-    previous = os.environ.get(CACHE_ENV_VAR)
-    os.environ[CACHE_ENV_VAR] = str(cache_dir)
-    yield cache_dir
-    if previous is None:
-        os.environ.pop(CACHE_ENV_VAR, None)
-    else:
-        os.environ[CACHE_ENV_VAR] = previous
 
 
 @pytest.fixture

@@ -6,31 +6,33 @@ from __future__ import annotations
 import dataclasses
 import glob
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from sb3_ar4e.envs.wad_cache import CACHE_ENV_VAR
 from sb3_ar4e.experiments import METHODS, TrainConfig, train
+from sb3_ar4e.experiments.cli import main
 from sb3_ar4e.experiments.run_dir import write_run_config
 
 #: 120 tics at action repeat 4: 30-step episodes, so a few hundred steps finish several of them.
 SHORT_EPISODES = {"episode_timeout": 120}
 
 
-@pytest.fixture(autouse=True, scope="session")
-def isolated_wad_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
-    """Keep the patched sparse WADs in a temporary folder, leaving ~/.cache alone."""
-    cache_dir = tmp_path_factory.mktemp("wad_cache")
-    previous = os.environ.get(CACHE_ENV_VAR)
-    os.environ[CACHE_ENV_VAR] = str(cache_dir)
-    yield cache_dir
-    if previous is None:
-        os.environ.pop(CACHE_ENV_VAR, None)
-    else:
-        os.environ[CACHE_ENV_VAR] = previous
+def run_cli(capture, *argv: str) -> tuple[int, str, str]:
+    """Run ``python -m sb3_ar4e`` in-process.
+
+    :param capture: pytest's ``capsys`` or ``capfd``
+    :param argv: the command line
+    :return: exit status, stdout, stderr
+    """
+    try:
+        status = main(list(argv))
+    except SystemExit as exit_:
+        status = exit_.code
+    captured = capture.readouterr()
+    return status, captured.out, captured.err
 
 
 def tiny_config(logdir: Path, **changes) -> TrainConfig:

@@ -4,17 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from sb3_ar4e.experiments.cli import main
 from sb3_ar4e.experiments.episodes import read_episodes
-
-
-def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        status = main(list(argv))
-    except SystemExit as exit_:
-        status = exit_.code
-    captured = capsys.readouterr()
-    return status, captured.out, captured.err
+from tests.experiments.conftest import run_cli
 
 
 @pytest.mark.parametrize(

@@ -14,7 +14,6 @@ import pytest
 
 from sb3_ar4e.experiments import TrainConfig, latest_checkpoint, read_episodes, train
 from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, STATE_FILE, read_checkpoint_state
-from sb3_ar4e.experiments.cli import main
 from sb3_ar4e.experiments.study import (
     StudyError,
     StudyPaths,
@@ -28,16 +27,7 @@ from sb3_ar4e.experiments.study import (
 from sb3_ar4e.experiments.study.bundle import BUNDLE_EPISODES, pack_bundle, unpack_bundle
 from sb3_ar4e.experiments.study.spec import write_spec
 from sb3_ar4e.experiments.study.tables import cell_rows, read_run_row
-from tests.experiments.conftest import make_synthetic_run, tiny_config
-
-
-def run_cli(capsys, *argv: str) -> tuple[int, str, str]:
-    try:
-        status = main(list(argv))
-    except SystemExit as exit_:
-        status = exit_.code
-    captured = capsys.readouterr()
-    return status, captured.out, captured.err
+from tests.experiments.conftest import make_synthetic_run, run_cli, tiny_config
 
 
 def test_grid_is_every_cell_seed_first_with_loss_rows_for_ar4e_only():

@@ -16,7 +16,7 @@ from sb3_ar4e.experiments import TrainConfig, read_episodes  # noqa: E402 - afte
 from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, read_checkpoint_state  # noqa: E402
 from sb3_ar4e.experiments.cli import main  # noqa: E402
 from sb3_ar4e.experiments.study import StudySpec, read_outcomes, run_study, write_report  # noqa: E402
-from tests.experiments.conftest import SHORT_EPISODES  # noqa: E402
+from tests.experiments.conftest import SHORT_EPISODES, run_cli  # noqa: E402
 
 #: 2 envs x 20-step rollouts, 30-step episodes: 120 steps are 3 rollouts, 4 episodes, checkpoints at 60, 120.
 TINY = ["--timesteps", "120", "--n-envs", "2", "--checkpoint-freq", "60", "--report-interval", "40"]
@@ -29,15 +29,6 @@ def local_ray() -> Iterator[None]:
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
     yield
     ray.shutdown()
-
-
-def run_cli(capfd, *argv: str) -> tuple[int, str, str]:
-    try:
-        status = main(list(argv))
-    except SystemExit as exit_:
-        status = exit_.code
-    captured = capfd.readouterr()
-    return status, captured.out, captured.err
 
 
 def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
