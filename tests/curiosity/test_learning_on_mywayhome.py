@@ -53,8 +53,8 @@ def relative_forward_error(module, transitions) -> float:
     """L_F1 over the spread of the target features (a collapsed phi cannot make it small)."""
     obs, actions, next_obs = transitions.batch()
     with th.no_grad():
-        encoded, actions, next_encoded = module._encode_transitions(obs, actions, next_obs)
-        error = module.prediction_error(encoded, actions, next_encoded).mean()
+        encoded, next_encoded = module.encode_observations(obs), module.encode_observations(next_obs)
+        error = module.prediction_error(encoded, module.action_tensor(actions), next_encoded).mean()
         target = next_encoded[-1]
         spread = module.reduce_features((target - target.mean(dim=0)) ** 2).mean()
     return float(error / spread)
