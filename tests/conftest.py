@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import glob
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import gymnasium as gym
@@ -26,6 +27,22 @@ def isolated_wad_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Pat
         os.environ.pop(CACHE_ENV_VAR, None)
     else:
         os.environ[CACHE_ENV_VAR] = previous
+
+
+@pytest.fixture
+def child_pids() -> Callable[[], set[int]]:
+    """Function returning the pids of this process's live children (the ViZDoom engines it started)."""
+    if not os.path.isdir(f"/proc/{os.getpid()}/task"):
+        pytest.skip("needs Linux /proc to see the engine processes")
+
+    def pids() -> set[int]:
+        found: set[int] = set()
+        for path in glob.glob(f"/proc/{os.getpid()}/task/*/children"):
+            with open(path) as children:
+                found.update(int(pid) for pid in children.read().split())
+        return found
+
+    return pids
 
 
 class ScriptedImageEnv(gym.Env):

@@ -3,8 +3,6 @@ DoomGame is an engine process of its own and would otherwise outlive the test.""
 
 from __future__ import annotations
 
-import glob
-import os
 from collections.abc import Callable, Iterator
 
 import pytest
@@ -33,19 +31,3 @@ def dense_env() -> Iterator[MyWayHomeEnv]:
     env = MyWayHomeEnv("dense")
     yield env
     env.close()
-
-
-def _child_pids() -> set[int]:
-    pids: set[int] = set()
-    for path in glob.glob(f"/proc/{os.getpid()}/task/*/children"):
-        with open(path) as children:
-            pids.update(int(pid) for pid in children.read().split())
-    return pids
-
-
-@pytest.fixture
-def child_pids() -> Callable[[], set[int]]:
-    """Function returning the pids of this process's live children (the ViZDoom engines it started)."""
-    if not os.path.isdir(f"/proc/{os.getpid()}/task"):
-        pytest.skip("needs Linux /proc to see the engine processes")
-    return _child_pids

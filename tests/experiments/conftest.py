@@ -4,9 +4,6 @@ by the read-only tests, and synthetic run directories for the plots."""
 from __future__ import annotations
 
 import dataclasses
-import glob
-import os
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -58,22 +55,6 @@ def tiny_config(logdir: Path, **changes) -> TrainConfig:
 def trained_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """An AR4E run of 120 dense steps with checkpoints at 40, 80 and 120 (shared: tests only add files to it)."""
     return train(tiny_config(tmp_path_factory.mktemp("runs")), progress="none")
-
-
-@pytest.fixture
-def child_pids() -> Callable[[], set[int]]:
-    """Function returning the pids of this process's live children (the ViZDoom engines it started)."""
-    if not os.path.isdir(f"/proc/{os.getpid()}/task"):
-        pytest.skip("needs Linux /proc to see the engine processes")
-
-    def pids() -> set[int]:
-        found: set[int] = set()
-        for path in glob.glob(f"/proc/{os.getpid()}/task/*/children"):
-            with open(path) as children:
-                found.update(int(pid) for pid in children.read().split())
-        return found
-
-    return pids
 
 
 def make_synthetic_run(root: Path, method: str, seed: int, setting: str = "dense", n_episodes: int = 60) -> Path:
