@@ -13,6 +13,7 @@ from sb3_ar4e.experiments.checkpoints import (
     write_run_checkpoint,
 )
 from sb3_ar4e.experiments.config import ALGORITHMS, METHODS, RESUMABLE_FIELDS, ConfigMismatchError, TrainConfig
+from sb3_ar4e.experiments.coverage import visited_cells
 from sb3_ar4e.experiments.episodes import read_episodes, read_positions, summarize_episodes
 from sb3_ar4e.experiments.evaluate import EvaluationResult, evaluate, evaluate_run
 from sb3_ar4e.experiments.plotting import plot_arm_responses, plot_exploration_map, plot_learning_curves, plot_runs
@@ -50,5 +51,6 @@ __all__ = [
     "save_checkpoint",
     "summarize_episodes",
     "train",
+    "visited_cells",
     "write_run_checkpoint",
 ]
