@@ -55,6 +55,37 @@ class ConfigMismatchError(ValueError):
         )
 
 
+#: Fields :meth:`TrainConfig.label` spells out itself, or that do not change what a run learns.
+LABELLED_FIELDS: tuple[str, ...] = (
+    "method",
+    "setting",
+    "algo",
+    "total_timesteps",
+    "seed",
+    "device",
+    "losses",
+    "intrinsic_only",
+    "init_from",
+)
+#: Fields that only a curiosity module reads.
+CURIOSITY_FIELDS: frozenset[str] = frozenset(
+    {
+        "eta",
+        "beta",
+        "triplet_gamma",
+        "margin",
+        "curiosity_learning_rate",
+        "curiosity_epochs",
+        "curiosity_batch_size",
+        "curiosity_kwargs",
+    }
+)
+
+
+def _short(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else json.dumps(value) if isinstance(value, dict) else str(value)
+
+
 def _choice(value: str, valid: tuple[str, ...], what: str) -> str:
     key = str(value).strip().lower().replace("-", "_")
     if key not in valid:
@@ -226,7 +257,24 @@ class TrainConfig:
             label += ", r_i only"
         if self.init_from:
             label += ", fine-tuned"
+        changed = self.changed_hyperparameters()
+        if changed:
+            label += " (" + ", ".join(f"{name}={_short(value)}" for name, value in changed.items()) + ")"
         return label
+
+    def changed_hyperparameters(self) -> dict[str, Any]:
+        """The learning settings this run sets away from the defaults (so runs that differ in them are never
+        averaged as seeds of one curve).
+
+        :return: field name -> this run's value, for fields other than the method, setting, algorithm, seed,
+            budget, the variants :meth:`label` already names and bookkeeping
+        """
+        this, default = self.resolved(), TrainConfig(method=self.method, init_from=self.init_from).resolved()
+        skip = set(LABELLED_FIELDS) | RESUMABLE_FIELDS
+        if not self.curiosity:
+            skip |= CURIOSITY_FIELDS
+        names = [f.name for f in dataclasses.fields(self) if f.name not in skip]
+        return {name: getattr(this, name) for name in names if getattr(this, name) != getattr(default, name)}
 
     def to_dict(self) -> dict[str, Any]:
         """:return: the fields as a JSON-ready dict"""

@@ -76,3 +76,15 @@ def test_unreadable_run_directories_are_named(tmp_path):
     (tmp_path / "config.json").write_text("{not json")
     with pytest.raises(RunDirError, match=str(tmp_path)):
         read_run_config(tmp_path)
+
+
+def test_label_names_changed_hyperparameters_so_curves_never_merge_them():
+    assert TrainConfig(method="ar4e", seed=3, total_timesteps=10**6, logdir="elsewhere").label() == "AR4E"
+    assert TrainConfig(method="ar4e", eta=10.0).label() == "AR4E"  # the paper's value, spelled out
+    changed = TrainConfig(method="icm", eta=0.1, learning_rate=7e-4)
+    assert changed.changed_hyperparameters() == {"eta": 0.1, "learning_rate": 7e-4}
+    assert changed.label() == "ICM (eta=0.1, learning_rate=0.0007)"
+    assert (
+        TrainConfig(method="none", env_kwargs={"frame_repeat": 2}).label()
+        == 'A2C (no curiosity) (env_kwargs={"frame_repeat": 2})'
+    )

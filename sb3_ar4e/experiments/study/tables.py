@@ -143,6 +143,11 @@ def _pct(mean: float, std: float | None = None) -> str:
     return f"{100 * mean:.1f}" + (f" ± {100 * std:.1f}" if std is not None and not math.isnan(std) else "")
 
 
+def _cell_pct(cell: CellRow, attribute: str) -> str:
+    mean, std = cell.mean_std(attribute)
+    return _pct(mean, std if len(cell.runs) > 1 else None)  # no spread to show with one seed
+
+
 def _steps(median: float, reached: int, total: int) -> str:
     return f"not reached (0/{total})" if math.isnan(median) else f"{median:,.0f} ({reached}/{total})"
 
@@ -157,13 +162,13 @@ def success_markdown(cells: Sequence[CellRow], window: int) -> str:
     labels = list(dict.fromkeys(cell.label for cell in cells))
     by_key = {(cell.label, cell.setting): cell for cell in cells}
     lines = [
-        "Success ratio (%) over all training episodes, mean ± std over seeds:",
+        "Success ratio (%) over all training episodes (mean ± std over seeds where there are several):",
         "",
         "| method | " + " | ".join(s.replace("_", " ") for s in settings) + " |",
         "|---|" + "---|" * len(settings),
     ]
     for label in labels:
-        values = [_pct(*by_key[label, s].mean_std("success_ratio")) if (label, s) in by_key else "" for s in settings]
+        values = [_cell_pct(by_key[label, s], "success_ratio") if (label, s) in by_key else "" for s in settings]
         lines.append(f"| {label} | " + " | ".join(values) + " |")
     headers = ["method", "setting", "seeds", "steps", "episodes", "success %", f"last {window} %"]
     headers += [f"steps to {100 * t:.0f}%" for t in THRESHOLDS]
@@ -185,8 +190,8 @@ def success_markdown(cells: Sequence[CellRow], window: int) -> str:
             str(n),
             f"{cell.mean_std('steps')[0]:,.0f}",
             f"{cell.mean_std('episodes')[0]:,.0f}",
-            _pct(*cell.mean_std("success_ratio")),
-            _pct(*cell.mean_std("final_success")),
+            _cell_pct(cell, "success_ratio"),
+            _cell_pct(cell, "final_success"),
         ]
         row += [_steps(*cell.steps_to(t), n) for t in THRESHOLDS]
         row += [_pct(*cell.mean_std("eval_success"))] if with_eval else []

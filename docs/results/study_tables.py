@@ -1,0 +1,123 @@
+"""Keep finished runs under docs/results/ and print the tables of docs/results.md from them.
+
+    python docs/results/study_tables.py collect runs/ar4e-dense-s0 ...   # copy config, episodes, summary, map
+    python docs/results/study_tables.py tables                           # markdown tables of every kept run
+
+``collect`` keeps what git can hold (no checkpoints, no positions): ``config.json``, ``episodes.csv``, the
+exploration map and ``summary.json`` with what only the full run has (map coverage from positions.csv, and the
+last TensorBoard values that tell whether the module and the policy learned).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from sb3_ar4e.experiments import plot_exploration_map, read_episodes, read_run_config, visited_cells
+from sb3_ar4e.experiments.episodes import read_csv_columns
+from sb3_ar4e.experiments.study.tables import cell_rows, read_run_row, success_markdown
+
+HERE = Path(__file__).resolve().parent
+#: TensorBoard scalars kept: mean of the last ``TAIL`` values.
+SCALARS = ("curiosity/inverse_accuracy", "curiosity/intrinsic_reward_mean", "train/entropy_loss")
+TAIL = 10
+
+
+def last_scalars(run_dir: Path) -> dict[str, float]:
+    """:param run_dir: a run directory with tensorboard/ events
+    :return: tag -> mean of its last ``TAIL`` values, for the tags in ``SCALARS`` the run logged"""
+    values: dict[str, list[float]] = {}
+    for events in sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*")):
+        accumulator = EventAccumulator(str(events))
+        accumulator.Reload()
+        for tag in set(SCALARS) & set(accumulator.Tags()["scalars"]):
+            values.setdefault(tag, []).extend(event.value for event in accumulator.Scalars(tag))
+    return {tag: float(np.mean(v[-TAIL:])) for tag, v in values.items()}
+
+
+def wall_time_s(run_dir: Path) -> float:
+    """:param run_dir: a run directory
+    :return: seconds from its start to its last episode (NaN without episodes)"""
+    times = read_csv_columns(run_dir / "episodes.csv", ("time_s",))["time_s"]
+    return float(times[-1]) if len(times) else float("nan")
+
+
+def collect(run_dir: Path) -> Path:
+    """Copy one finished run's small files to docs/results/<name>/ and write its summary.json.
+
+    :param run_dir: the run directory
+    :return: the folder written
+    """
+    out = HERE / run_dir.name
+    out.mkdir(exist_ok=True)
+    for name in ("config.json", "episodes.csv"):
+        shutil.copy2(run_dir / name, out / name)
+    config = read_run_config(run_dir)
+    last_half = config.total_timesteps // 2
+    summary = {
+        "wall_time_s": wall_time_s(run_dir),
+        "visited_cells": visited_cells(run_dir / "positions.csv"),
+        "visited_cells_second_half": visited_cells(run_dir / "positions.csv", since_step=last_half),
+        "tensorboard_last": last_scalars(run_dir),
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    plot_exploration_map(run_dir, out / "map.png")
+    return out
+
+
+def _scalar(last: dict[str, float], tag: str, spec: str) -> str:
+    return format(abs(last[tag]), spec) if tag in last else "-"  # entropy is logged as its negative
+
+
+def run_table(run_dirs: list[Path]) -> str:
+    """:param run_dirs: kept run folders
+    :return: one markdown row per run with what summary.json holds"""
+    lines = [
+        "| run | label | steps | wall time | success % (all / last 200) | cells visited (all / 2nd half) "
+        "| r_i per step | inverse accuracy | policy entropy |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for run_dir in run_dirs:
+        config, episodes = read_run_config(run_dir), read_episodes(run_dir / "episodes.csv")
+        summary = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").is_file() else {}
+        last = summary.get("tensorboard_last", {})
+        wall = summary.get("wall_time_s") or wall_time_s(run_dir)
+        success = episodes["success"]
+        cells = (
+            f"{summary['visited_cells']} / {summary['visited_cells_second_half']}"
+            if "visited_cells" in summary
+            else "-"
+        )
+
+        reward = np.sum(episodes["intrinsic_return"][-200:]) / max(1.0, np.sum(episodes["length"][-200:]))
+        lines.append(
+            f"| `{run_dir.name}` | {config.label()} | {config.total_timesteps:,} | {wall / 60:.0f} min "
+            f"| {100 * success.mean():.1f} / {100 * success[-200:].mean():.1f} | {cells} "
+            f"| {format(reward, '.1e') if config.curiosity else '-'} "
+            f"| {_scalar(last, 'curiosity/inverse_accuracy', '.2f')} | {_scalar(last, 'train/entropy_loss', '.2f')} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    commands = parser.add_subparsers(dest="command", required=True)
+    commands.add_parser("collect", help="keep finished runs").add_argument("runs", nargs="+", type=Path)
+    commands.add_parser("tables", help="print the markdown tables of the kept runs")
+    args = parser.parse_args()
+    if args.command == "collect":
+        for run_dir in args.runs:
+            print(collect(run_dir))
+        return
+    run_dirs = sorted(path.parent for path in HERE.glob("*/config.json"))
+    print(success_markdown(cell_rows([read_run_row(run_dir, window=200) for run_dir in run_dirs]), window=200))
+    print(run_table(run_dirs))
+
+
+if __name__ == "__main__":
+    main()
