@@ -4,7 +4,8 @@
     python docs/results/study_tables.py tables                           # markdown tables of every kept run
 
 ``collect`` keeps what git can hold (no checkpoints, no positions): ``config.json``, ``episodes.csv``, the
-exploration map and ``summary.json`` with what only the full run has (map coverage from positions.csv, and the
+exploration map and ``summary.json`` with what only the full run has (map coverage from positions.csv: distinct
+64x64-unit cells per episode, and the
 last TensorBoard values that tell whether the module and the policy learned).
 """
 
@@ -19,6 +20,7 @@ import numpy as np
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from sb3_ar4e.experiments import plot_exploration_map, read_episodes, read_run_config, visited_cells
+from sb3_ar4e.experiments.coverage import cells_per_episode
 from sb3_ar4e.experiments.episodes import read_csv_columns
 from sb3_ar4e.experiments.study.tables import cell_rows, read_run_row, success_markdown
 
@@ -57,12 +59,12 @@ def collect(run_dir: Path) -> Path:
     out.mkdir(exist_ok=True)
     for name in ("config.json", "episodes.csv"):
         shutil.copy2(run_dir / name, out / name)
-    config = read_run_config(run_dir)
-    last_half = config.total_timesteps // 2
+    cells = cells_per_episode(run_dir / "positions.csv", run_dir / "episodes.csv")
     summary = {
         "wall_time_s": wall_time_s(run_dir),
         "visited_cells": visited_cells(run_dir / "positions.csv"),
-        "visited_cells_second_half": visited_cells(run_dir / "positions.csv", since_step=last_half),
+        "cells_per_episode_mean": float(cells.mean()) if len(cells) else None,
+        "cells_per_episode_last_200": float(cells[-200:].mean()) if len(cells) else None,
         "tensorboard_last": last_scalars(run_dir),
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -78,7 +80,7 @@ def run_table(run_dirs: list[Path]) -> str:
     """:param run_dirs: kept run folders
     :return: one markdown row per run with what summary.json holds"""
     lines = [
-        "| run | label | steps | wall time | success % (all / last 200) | cells visited (all / 2nd half) "
+        "| run | label | steps | wall time | success % (all / last 200) | cells per episode (all / last 200) "
         "| r_i per step | inverse accuracy | policy entropy |",
         "|---|---|---|---|---|---|---|---|---|",
     ]

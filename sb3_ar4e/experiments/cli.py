@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import signal
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +30,21 @@ EPILOG = """examples:
 
 Each train run writes runs/<method>-<setting>-s<seed>/: config.json, episodes.csv,
 positions.csv, checkpoints/ and tensorboard/ (tensorboard --logdir runs)."""
+
+
+@contextlib.contextmanager
+def sigterm_as_interrupt() -> Iterator[None]:
+    """Treat SIGTERM (``kill``, job schedulers, ``timeout``) like Ctrl-C while training: checkpoint, close the
+    engines (a killed trainer would leave its ViZDoom processes running), exit 130."""
+
+    def interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _setting(value: str) -> str:
@@ -132,7 +149,8 @@ def run_train(args: argparse.Namespace) -> int:
     action = f"Resuming {run_dir}" if args.resume else f"Training {config.label()} on {config.setting} into {run_dir}"
     print(f"{action} ({config.total_timesteps:,} steps, {config.n_envs} envs, seed {config.seed})", flush=True)
     try:
-        train(config, run_dir, resume=bool(args.resume), progress=args.progress, verbose=args.verbose)
+        with sigterm_as_interrupt():
+            train(config, run_dir, resume=bool(args.resume), progress=args.progress, verbose=args.verbose)
     except KeyboardInterrupt:
         print(f"Resume with: python -m sb3_ar4e train --resume {run_dir}", file=sys.stderr)
         return 130
@@ -202,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
         "train",
         help="train one run and write its run directory",
         description="Train one run (method x setting x seed) with the paper's defaults except the budget.\n"
-        "Checkpoints every --checkpoint-freq steps, at the end and on Ctrl-C; --resume continues one.",
+        "Checkpoints every --checkpoint-freq steps, at the end and on Ctrl-C or SIGTERM; --resume continues one.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

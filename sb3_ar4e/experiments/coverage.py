@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from sb3_ar4e.experiments.episodes import read_positions
+from sb3_ar4e.experiments.episodes import read_csv_columns, read_positions
 
 #: Map units per side of a coverage cell: about the width of MyWayHome's corridors (the map spans ~1,500 units).
 DEFAULT_CELL_SIZE = 64.0
@@ -34,3 +34,33 @@ def visited_cells(
         keep &= positions["step"] < until_step
     cells = np.floor(np.stack([positions["x"][keep], positions["y"][keep]], axis=1) / cell_size).astype(np.int64)
     return len(np.unique(cells, axis=0)) if len(cells) else 0
+
+
+def cells_per_episode(
+    positions_path: str | os.PathLike, episodes_path: str | os.PathLike, cell_size: float = DEFAULT_CELL_SIZE
+) -> np.ndarray:
+    """Distinct map cells each finished episode visited, in the order of the per-episode CSV.
+
+    A position sampled at env step ``s`` in env ``e`` belongs to ``e``'s first episode that ends at ``s`` or
+    later; samples after an env's last finished episode are left out.
+
+    :param positions_path: a run's ``positions.csv``
+    :param episodes_path: the same run's ``episodes.csv``
+    :param cell_size: side of a cell in map units; must be positive
+    :return: int64 array, one count per episode
+    """
+    if not cell_size > 0:
+        raise ValueError(f"cell_size must be a positive number of map units, got {cell_size!r}")
+    positions = read_positions(positions_path)
+    episodes = read_csv_columns(episodes_path, ("step", "env"))
+    counts = np.zeros(len(episodes["step"]), dtype=np.int64)
+    for env in np.unique(episodes["env"]):
+        rows = np.flatnonzero(episodes["env"] == env)  # this env's episodes, in end order
+        mine = positions["env"] == env
+        steps, x, y = positions["step"][mine], positions["x"][mine], positions["y"][mine]
+        episode = np.searchsorted(episodes["step"][rows], steps, side="left")
+        kept = episode < len(rows)
+        cells = np.stack([episode[kept], np.floor(x[kept] / cell_size), np.floor(y[kept] / cell_size)], axis=1)
+        unique_episodes = np.unique(cells, axis=0)[:, 0].astype(np.int64)
+        counts[rows] = np.bincount(unique_episodes, minlength=len(rows))
+    return counts

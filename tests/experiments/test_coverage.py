@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
-from sb3_ar4e.experiments.coverage import visited_cells
+from sb3_ar4e.experiments.coverage import cells_per_episode, visited_cells
 
 
 @pytest.fixture
@@ -30,3 +31,12 @@ def test_step_window(positions_csv):
 def test_rejects_a_non_positive_cell_size(positions_csv):
     with pytest.raises(ValueError, match="positive number of map units"):
         visited_cells(positions_csv, cell_size=0)
+
+
+def test_cells_per_episode_splits_samples_at_each_envs_episode_ends(positions_csv, tmp_path):
+    episodes = tmp_path / "episodes.csv"
+    # env 0 ends episodes at steps 4 and 8; env 1 ends one at step 0 and has an unfinished one after it
+    episodes.write_text("step,env\n0,1\n4,0\n8,0\n")
+    # env 1 at step 0: cell (0,0); env 0 steps 0-4: (0,0) and (1,0); env 0 step 8: (1,0)
+    np.testing.assert_array_equal(cells_per_episode(positions_csv, episodes), [1, 2, 1])
+    np.testing.assert_array_equal(cells_per_episode(positions_csv, episodes, cell_size=1000), [1, 1, 1])

@@ -153,6 +153,43 @@ def test_sigkill_loses_nothing_before_the_last_checkpoint(tmp_path):
     assert len(list((run_dir / "checkpoints").glob("step-*"))) == 2
 
 
+def live_children(pid: int) -> set[int]:
+    """Pids of a process's children that are still running (not zombies)."""
+    found: set[int] = set()
+    for path in Path(f"/proc/{pid}/task").glob("*/children"):
+        found.update(int(child) for child in path.read_text().split())
+    return found
+
+
+def is_running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[-1][0] != "Z"
+    except OSError:
+        return False
+
+
+def test_sigterm_checkpoints_and_closes_the_engines(tmp_path):
+    command = [sys.executable, "-m", "sb3_ar4e", "train", "--timesteps", "100000", "--n-envs", "2", "--device", "cpu"]
+    command += ["--checkpoint-freq", "40", "--logdir", str(tmp_path), "--progress", "none"]
+    environment = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
+    process = subprocess.Popen(command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    run_dir = tmp_path / "ar4e-dense-s0"
+    try:
+        deadline = time.monotonic() + 120
+        while latest_checkpoint(run_dir) is None and process.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+        engines = live_children(process.pid)
+        assert process.poll() is None and len(engines) == 2, process.stderr.read().decode()
+        process.send_signal(signal.SIGTERM)
+        out, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == 130, err.decode()
+    assert b"Interrupted at step" in out and b"Resume with: python -m sb3_ar4e train --resume" in err
+    assert latest_checkpoint(run_dir).name > "step-0000000040"  # the interrupt wrote one of its own
+    assert not any(is_running(pid) for pid in engines)
+
+
 def test_method_none_has_no_wrapper_and_a_report_can_stop_the_run(tmp_path):
     reports: list[TrainingReport] = []
 
