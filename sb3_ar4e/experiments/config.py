@@ -107,7 +107,8 @@ def canonical_loss_row(losses: str) -> str:
 @dataclass
 class TrainConfig:
     """One training run. Defaults are the paper's (Oh & Cavallaro, V.A-V.B; A3C's reference for the agent)
-    except the budget and worker count, which fit a laptop: the paper trains 20M steps with 16 workers.
+    except the budget and worker count, which fit a laptop (the paper trains 20M steps with 16 workers), and the
+    curiosity module's learning rate, which a budget that small needs higher.
 
     :param method: ``"ar4e"``, ``"icm"`` or ``"none"`` (no curiosity: the paper's A3C row)
     :param setting: MyWayHome reward setting, ``"dense"``, ``"sparse"`` or ``"very_sparse"``
@@ -127,7 +128,9 @@ class TrainConfig:
     :param beta: forward vs inverse loss weight; None: the method's value (AR4E 0.4, ICM 0.2)
     :param triplet_gamma: AR4E's gamma, the weight of the triplet loss L_F2 in L_F (paper: 1.0)
     :param margin: AR4E's triplet margin m (paper: 3e-5)
-    :param curiosity_learning_rate: Adam learning rate of the curiosity module (paper: 1e-4)
+    :param curiosity_learning_rate: Adam learning rate of the curiosity module (paper: 1e-4, over about 1M
+        updates in 20M steps). Default 1e-3: at 1e-4 and the ~2k updates of a 300k-step run the inverse model
+        stays at chance and r_i stays near 1e-4 per step (measured, docs/results.md)
     :param curiosity_epochs: passes of the module over each rollout
     :param curiosity_batch_size: transitions per module update; None: the whole rollout in one step
     :param curiosity_kwargs: further keyword arguments of the module class (e.g. ``reward_clip``)
@@ -164,7 +167,7 @@ class TrainConfig:
     beta: float | None = None
     triplet_gamma: float = 1.0
     margin: float = 3e-5
-    curiosity_learning_rate: float = 1e-4
+    curiosity_learning_rate: float = 1e-3
     curiosity_epochs: int = 1
     curiosity_batch_size: int | None = None
     curiosity_kwargs: dict[str, Any] = field(default_factory=dict)

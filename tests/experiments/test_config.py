@@ -11,7 +11,8 @@ from sb3_ar4e.experiments.run_dir import RunDirError, read_run_config, write_run
 def test_defaults_are_the_papers_values():
     ar4e = TrainConfig(method="ar4e").resolved()
     assert (ar4e.eta, ar4e.beta, ar4e.triplet_gamma, ar4e.margin) == (10.0, 0.4, 1.0, 3e-5)
-    assert (ar4e.learning_rate, ar4e.curiosity_learning_rate, ar4e.lstm_hidden_size) == (1e-4, 1e-4, 256)
+    assert (ar4e.learning_rate, ar4e.lstm_hidden_size) == (1e-4, 256)
+    assert ar4e.curiosity_learning_rate == 1e-3  # not the paper's 1e-4: see docs/results.md
     assert (ar4e.n_steps, ar4e.gamma, ar4e.gae_lambda, ar4e.ent_coef, ar4e.max_grad_norm) == (20, 0.99, 1.0, 0.01, 40)
     icm = TrainConfig(method="icm").resolved()
     assert (icm.eta, icm.beta) == (0.01, 0.2)
