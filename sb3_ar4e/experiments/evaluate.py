@@ -31,6 +31,9 @@ class EvaluationResult:
     :param deterministic: greedy (True) or sampled (False) actions
     :param setting: the setting evaluated on (None for a custom env)
     :param checkpoint: the checkpoint evaluated (None for a policy passed directly)
+    :param action_counts: how often each discrete action was taken in the counted episodes (an agent that only
+        turns shows here long before its success ratio says anything)
+    :param action_names: the actions' names, where the env has them
     """
 
     successes: list[int]
@@ -39,6 +42,8 @@ class EvaluationResult:
     deterministic: bool
     setting: str | None = None
     checkpoint: str | None = None
+    action_counts: list[int] = field(default_factory=list)
+    action_names: list[str] | None = None
     summary: dict[str, float] = field(init=False)
 
     def __post_init__(self) -> None:
@@ -52,6 +57,12 @@ class EvaluationResult:
             "std_return": float(np.std(self.returns)),
             "mean_length": float(np.mean(self.lengths)),
         }
+
+    @property
+    def action_shares(self) -> list[float]:
+        """Fraction of the counted steps that took each action (empty when none were counted)."""
+        total = sum(self.action_counts)
+        return [count / total for count in self.action_counts] if total else []
 
     @property
     def success_ratio(self) -> float:
@@ -72,6 +83,14 @@ class EvaluationResult:
             f"  success ratio  {100 * s['success_ratio']:.2f} +/- {100 * s['success_std']:.2f} %\n"
             f"  return         {s['mean_return']:.4f} +/- {s['std_return']:.4f}\n"
             f"  length         {s['mean_length']:.1f} steps"
+        ) + self._describe_actions()
+
+    def _describe_actions(self) -> str:
+        if not self.action_shares:
+            return ""
+        names = self.action_names or [str(i) for i in range(len(self.action_shares))]
+        return "\n  actions        " + ", ".join(
+            f"{name} {100 * share:.0f}%" for name, share in zip(names, self.action_shares, strict=True)
         )
 
 
@@ -90,8 +109,12 @@ def evaluate(
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be at least 1, got {n_episodes}")
     successes: list[int] = []
+    action_counts = np.zeros(venv.action_space.n if hasattr(venv.action_space, "n") else 0, dtype=np.int64)
 
     def record_success(local: dict[str, Any], _: dict[str, Any]) -> None:
+        i = local["i"]
+        if len(action_counts) and local["episode_counts"][i] < local["episode_count_targets"][i]:
+            action_counts[int(np.asarray(local["actions"])[i])] += 1  # only steps of episodes that count
         # evaluate_policy counts an episode of a Monitor-wrapped env where info has "episode"
         info = local["info"]
         if local["done"] and (not local["is_monitor_wrapped"] or "episode" in info):
@@ -107,7 +130,15 @@ def evaluate(
         callback=record_success,
         warn=False,
     )
-    return EvaluationResult(successes, [float(r) for r in returns], [int(n) for n in lengths], deterministic)
+    names = venv.get_attr("action_names", [0])[0] if venv.has_attr("action_names") else None
+    return EvaluationResult(
+        successes,
+        [float(r) for r in returns],
+        [int(n) for n in lengths],
+        deterministic,
+        action_counts=[int(n) for n in action_counts],
+        action_names=list(names) if names is not None else None,
+    )
 
 
 def evaluate_run(

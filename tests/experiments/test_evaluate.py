@@ -68,6 +68,8 @@ def test_success_ratio_follows_the_script(scripted_venv):
     assert mixed.success_ratio == pytest.approx(0.6)
     assert mixed.summary["success_std"] == pytest.approx(np.sqrt(0.6 * 0.4))  # the paper's +/- figure
     assert sorted(mixed.lengths) == [2] * 6 + [3] * 4
+    assert mixed.action_counts == [12, 12, 0, 0]  # 6 episodes of 2 steps with action 0, 4 of 3 with action 1
+    assert mixed.action_shares == [0.5, 0.5, 0.0, 0.0] and "actions        0 50%, 1 50%, 2 0%" in mixed.describe()
 
 
 def test_a_no_op_policy_never_reaches_the_armour_in_mywayhome():
@@ -78,6 +80,8 @@ def test_a_no_op_policy_never_reaches_the_armour_in_mywayhome():
         venv.close()
     assert result.successes == [0, 0, 0, 0]
     assert result.lengths == [10] * 4  # 40 tics at action repeat 4
+    assert result.action_counts == [0, 0, 0, 40] and result.action_names[3] == "NOOP"
+    assert "MOVE_FORWARD 0%, TURN_RIGHT 0%, TURN_LEFT 0%, NOOP 100%" in result.describe()
     assert result.summary["mean_return"] == pytest.approx(-0.004, abs=1e-6)  # the living reward only
 
 
