@@ -1,5 +1,6 @@
 """Keep finished runs under docs/results/ and print the tables of docs/results.md from them.
 
+    python -m sb3_ar4e evaluate runs/ar4e-dense-s0 --episodes 16         # optional: adds the action shares
     python docs/results/study_tables.py collect runs/ar4e-dense-s0 ...   # copy config, episodes, summary, map
     python docs/results/study_tables.py tables                           # markdown tables of every kept run
 
@@ -59,6 +60,8 @@ def collect(run_dir: Path) -> Path:
     out.mkdir(exist_ok=True)
     for name in ("config.json", "episodes.csv"):
         shutil.copy2(run_dir / name, out / name)
+    for evaluation in run_dir.glob("evaluation-*.json"):  # python -m sb3_ar4e evaluate RUN, if it was run
+        shutil.copy2(evaluation, out / evaluation.name)
     cells = cells_per_episode(run_dir / "positions.csv", run_dir / "episodes.csv")
     summary = {
         "wall_time_s": wall_time_s(run_dir),
@@ -76,13 +79,21 @@ def _scalar(last: dict[str, float], tag: str, spec: str) -> str:
     return format(abs(last[tag]), spec) if tag in last else "-"  # entropy is logged as its negative
 
 
+def _action_shares(run_dir: Path, setting: str) -> str:
+    path = run_dir / f"evaluation-{setting}-stochastic.json"
+    if not path.is_file():
+        return "-"
+    counts = np.asarray(json.loads(path.read_text())["action_counts"], dtype=np.float64)
+    return "/".join(f"{100 * c / counts.sum():.0f}" for c in counts)
+
+
 def run_table(run_dirs: list[Path]) -> str:
     """:param run_dirs: kept run folders
     :return: one markdown row per run with what summary.json holds"""
     lines = [
         "| run | label | steps | wall time | success % (all / last 200) | cells per episode (all / last 200) "
-        "| r_i per step | inverse accuracy | policy entropy |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| r_i per step | inverse accuracy | policy entropy | actions F/R/L/N % |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for run_dir in run_dirs:
         config, episodes = read_run_config(run_dir), read_episodes(run_dir / "episodes.csv")
@@ -91,8 +102,8 @@ def run_table(run_dirs: list[Path]) -> str:
         wall = summary.get("wall_time_s") or wall_time_s(run_dir)
         success = episodes["success"]
         cells = (
-            f"{summary['visited_cells']} / {summary['visited_cells_second_half']}"
-            if "visited_cells" in summary
+            f"{summary['cells_per_episode_mean']:.1f} / {summary['cells_per_episode_last_200']:.1f}"
+            if summary.get("cells_per_episode_mean") is not None
             else "-"
         )
 
@@ -101,7 +112,8 @@ def run_table(run_dirs: list[Path]) -> str:
             f"| `{run_dir.name}` | {config.label()} | {config.total_timesteps:,} | {wall / 60:.0f} min "
             f"| {100 * success.mean():.1f} / {100 * success[-200:].mean():.1f} | {cells} "
             f"| {format(reward, '.1e') if config.curiosity else '-'} "
-            f"| {_scalar(last, 'curiosity/inverse_accuracy', '.2f')} | {_scalar(last, 'train/entropy_loss', '.2f')} |"
+            f"| {_scalar(last, 'curiosity/inverse_accuracy', '.2f')} | {_scalar(last, 'train/entropy_loss', '.2f')} "
+            f"| {_action_shares(run_dir, config.setting)} |"
         )
     return "\n".join(lines) + "\n"
 

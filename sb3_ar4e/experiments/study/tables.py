@@ -194,7 +194,7 @@ def success_markdown(cells: Sequence[CellRow], window: int) -> str:
             _cell_pct(cell, "final_success"),
         ]
         row += [_steps(*cell.steps_to(t), n) for t in THRESHOLDS]
-        row += [_pct(*cell.mean_std("eval_success"))] if with_eval else []
+        row += [_cell_pct(cell, "eval_success")] if with_eval else []
         lines.append("| " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"
 
