@@ -3,6 +3,7 @@
     python -m sb3_ar4e evaluate runs/ar4e-dense-s0 --episodes 16         # optional: adds the action shares
     python docs/results/study_tables.py collect runs/ar4e-dense-s0 ...   # copy config, episodes, summary, map
     python docs/results/study_tables.py tables                           # markdown tables of every kept run
+    python docs/results/study_tables.py figures                          # curves-<setting>.png, diagnostics-...
 
 ``collect`` keeps what git can hold (no checkpoints, no positions): ``config.json``, ``episodes.csv``, the
 exploration map and ``summary.json`` with what only the full run has (map coverage from positions.csv: distinct
@@ -18,11 +19,19 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from sb3_ar4e.experiments import plot_exploration_map, read_episodes, read_run_config, visited_cells
+from sb3_ar4e.experiments import (
+    plot_exploration_map,
+    plot_learning_curves,
+    read_episodes,
+    read_run_config,
+    visited_cells,
+)
 from sb3_ar4e.experiments.coverage import cells_per_episode
 from sb3_ar4e.experiments.episodes import read_csv_columns
+from sb3_ar4e.experiments.plotting.curves import rolling_mean
 from sb3_ar4e.experiments.study.tables import cell_rows, read_run_row, success_markdown
 
 HERE = Path(__file__).resolve().parent
@@ -68,6 +77,7 @@ def collect(run_dir: Path) -> Path:
         "visited_cells": visited_cells(run_dir / "positions.csv"),
         "cells_per_episode_mean": float(cells.mean()) if len(cells) else None,
         "cells_per_episode_last_200": float(cells[-200:].mean()) if len(cells) else None,
+        "cells_per_episode": [int(n) for n in cells],
         "tensorboard_last": last_scalars(run_dir),
     }
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
@@ -118,17 +128,64 @@ def run_table(run_dirs: list[Path]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def diagnostics_figure(run_dirs: list[Path], setting: str, out: Path, window: int = 50) -> Path:
+    """Success, r_i per step and map cells per episode against env steps, one line per run of a setting.
+
+    :param run_dirs: kept run folders (other settings are left out)
+    :param setting: the setting drawn
+    :param out: the PNG written
+    :param window: episodes in each rolling mean
+    :return: ``out``
+    """
+    figure = Figure(figsize=(7.5, 8.5), layout="constrained")
+    axes = figure.subplots(3, 1, sharex=True)
+    runs = [run_dir for run_dir in run_dirs if read_run_config(run_dir).setting == setting]
+    for index, run_dir in enumerate(runs):
+        config = read_run_config(run_dir)
+        colour = f"C{index % 10}"  # one colour per run in all three panels
+        episodes = read_episodes(run_dir / "episodes.csv")
+        summary = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").is_file() else {}
+        steps = episodes["step"]
+        series = [
+            episodes["success"],
+            episodes["intrinsic_return"] / np.maximum(1.0, episodes["length"]) if config.curiosity else None,
+            np.asarray(summary["cells_per_episode"], dtype=np.float64) if "cells_per_episode" in summary else None,
+        ]
+        for axis, values in zip(axes, series, strict=True):
+            if values is not None and len(values) == len(steps):
+                axis.plot(steps, rolling_mean(values, window), label=f"{run_dir.name}: {config.label()}", color=colour)
+    axes[0].set_ylabel(f"success ratio (last {window} ep)")
+    axes[1].set_ylabel("r_i per step (episode mean)")
+    axes[1].set_yscale("log")
+    axes[2].set_ylabel("64x64 map cells per episode")
+    axes[2].set_xlabel("env steps")
+    axes[0].set_title(f"MyWayHome {setting.replace('_', ' ')}: what moves before success does")
+    for axis in axes:
+        axis.grid(alpha=0.3)
+    handles = {line.get_label(): line for axis in axes for line in axis.lines}
+    figure.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=1, fontsize=8)
+    figure.savefig(out, dpi=110)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = parser.add_subparsers(dest="command", required=True)
     commands.add_parser("collect", help="keep finished runs").add_argument("runs", nargs="+", type=Path)
     commands.add_parser("tables", help="print the markdown tables of the kept runs")
+    commands.add_parser("figures", help="draw the curves and diagnostics of the kept runs next to this script")
     args = parser.parse_args()
     if args.command == "collect":
         for run_dir in args.runs:
             print(collect(run_dir))
         return
     run_dirs = sorted(path.parent for path in HERE.glob("*/config.json"))
+    if args.command == "figures":
+        for setting in sorted({read_run_config(run_dir).setting for run_dir in run_dirs}):
+            group = [run_dir for run_dir in run_dirs if read_run_config(run_dir).setting == setting]
+            print(plot_learning_curves(group, HERE / f"curves-{setting}.png"))
+            print(diagnostics_figure(group, setting, HERE / f"diagnostics-{setting}.png"))
+        return
     print(success_markdown(cell_rows([read_run_row(run_dir, window=200) for run_dir in run_dirs]), window=200))
     print(run_table(run_dirs))
 

@@ -147,9 +147,9 @@ def plot_learning_curves(
         if not top.lines:
             top.text(0.5, 0.5, "no finished episode yet", transform=top.transAxes, ha="center", color="0.4")
     handles = {line.get_label(): line for axis in axes[0] for line in axis.lines}  # each label once
-    figure.legend(
-        handles.values(), handles.keys(), loc="outside lower center", ncols=max(1, min(len(handles), 2 * len(settings)))
-    )
+    # as many columns as the longest label leaves room for (about 11 characters per inch at this size)
+    fit = int(figure.get_figwidth() * 11 / max([len(label) + 4 for label in handles] or [1]))
+    figure.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=max(1, min(len(handles), fit)))
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(out_path, dpi=110)
