@@ -166,6 +166,25 @@ class EpisodeLogCallback(BaseCallback):
         if self.recent:
             self.logger.record("rollout/success_rate", self.success_ratio())
             self.logger.record("rollout/intrinsic_return_mean", self.mean_intrinsic_return())
+        for name, share in self.action_shares().items():
+            self.logger.record(f"rollout/action_share/{name}", share)
+
+    def action_shares(self) -> dict[str, float]:
+        """Fraction of the last rollout's steps that took each discrete action, by action name where the env
+        has names (an agent that only turns shows here long before its success ratio says anything).
+
+        :return: name -> share; empty for a non-discrete action space
+        """
+        actions = getattr(getattr(self.model, "rollout_buffer", None), "actions", None)
+        space = self.training_env.action_space
+        if actions is None or not hasattr(space, "n"):
+            return {}
+        counts = np.bincount(np.asarray(actions, dtype=np.int64).ravel(), minlength=int(space.n))
+        names = (
+            self.training_env.get_attr("action_names", [0])[0] if self.training_env.has_attr("action_names") else None
+        )
+        names = list(names) if names is not None else [str(i) for i in range(len(counts))]
+        return {name: float(count / max(1, counts.sum())) for name, count in zip(names, counts, strict=True)}
 
     def _on_training_end(self) -> None:
         self.close()

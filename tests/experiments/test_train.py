@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from sb3_ar4e import AR4ERewardWrapper, CuriosityModule
 from sb3_ar4e.callback import find_reward_wrapper
@@ -243,3 +244,13 @@ def test_a_run_that_cannot_start_leaves_no_run_directory(tmp_path):
         train(tiny_config(tmp_path, env_kwargs={"frame_skip": 0}), progress="none")
     assert not (tmp_path / "ar4e-dense-s0" / "config.json").exists()
     assert not (tmp_path / "ar4e-finetune-dense-s0").exists()
+
+
+def test_tensorboard_logs_the_share_of_each_action(tmp_path):
+    run_dir = train(tiny_config(tmp_path, method="none", total_timesteps=80, log_interval=1), progress="none")
+    (events,) = (run_dir / "tensorboard").rglob("events.out.tfevents.*")
+    accumulator = EventAccumulator(str(events))
+    accumulator.Reload()
+    names = ("MOVE_FORWARD", "TURN_RIGHT", "TURN_LEFT", "NOOP")
+    shares = [accumulator.Scalars(f"rollout/action_share/{name}")[-1].value for name in names]
+    assert sum(shares) == pytest.approx(1.0) and all(0 < share < 1 for share in shares)  # a fresh policy mixes
