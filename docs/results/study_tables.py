@@ -86,7 +86,9 @@ def collect(run_dir: Path) -> Path:
 
 
 def _scalar(last: dict[str, float], tag: str, spec: str) -> str:
-    return format(abs(last[tag]), spec) if tag in last else "-"  # entropy is logged as its negative
+    if tag not in last or np.isnan(last[tag]) or (tag.endswith("inverse_accuracy") and last[tag] == 0):
+        return "-"  # not logged, or a Table III row without the inverse model (older runs logged 0 for it)
+    return format(abs(last[tag]), spec)  # entropy is logged as its negative
 
 
 def _action_shares(run_dir: Path, setting: str) -> str:

@@ -191,7 +191,7 @@ class AR4EModule(CuriosityModule):
             forward = forward + regression
         if "L_F2" in self.forward_terms:
             forward = forward + self.gamma * triplet
-        inverse, accuracy = zero, zero
+        inverse, accuracy = zero, regression.new_full((), float("nan"))  # a row without L_I has no accuracy
         if self.use_inverse:
             logits = self.inverse_model(th.cat([features, next_features], dim=1))
             inverse = F.cross_entropy(logits, actions)

@@ -15,7 +15,7 @@ class CuriosityLoss:
     :param forward_regression: L_F1, the mean squared feature distance of the prediction (eq. 3)
     :param forward_triplet: L_F2, the triplet ranking loss (eq. 5); zero for ICM
     :param inverse: L_I, the inverse model's cross-entropy
-    :param inverse_accuracy: fraction of actions the inverse model classifies right
+    :param inverse_accuracy: fraction of actions the inverse model classifies right (NaN for a row without L_I)
     """
 
     total: th.Tensor

@@ -83,6 +83,7 @@ def test_every_table_three_row_combines_its_terms(row):
         assert parts["forward_triplet"] > 0  # the margin makes it positive on an untrained model
     inverse = parts["inverse"] if use_inverse else 0.0
     assert (parts["inverse"] > 0) == use_inverse
+    assert np.isnan(parts["inverse_accuracy"]) != use_inverse  # no inverse model, no accuracy to report
     assert parts["total"] == pytest.approx(0.4 * forward + 0.6 * inverse, rel=1e-5)
 
 
