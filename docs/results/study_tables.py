@@ -188,7 +188,10 @@ def main() -> None:
             print(plot_learning_curves(group, HERE / f"curves-{setting}.png"))
             print(diagnostics_figure(group, setting, HERE / f"diagnostics-{setting}.png"))
         return
-    print(success_markdown(cell_rows([read_run_row(run_dir, window=200) for run_dir in run_dirs]), window=200))
+    rows = [read_run_row(run_dir, window=200) for run_dir in run_dirs]
+    for row in rows:  # runs of one label and seed but different budgets are not seeds of one cell
+        row.label += f", {row.total_timesteps / 1000:,.0f}k steps"
+    print(success_markdown(cell_rows(rows), window=200))
     print(run_table(run_dirs))
 
 
