@@ -29,6 +29,7 @@ from sb3_ar4e.experiments import (
     read_run_config,
     visited_cells,
 )
+from sb3_ar4e.experiments.config import distinguishing_labels
 from sb3_ar4e.experiments.coverage import cells_per_episode
 from sb3_ar4e.experiments.episodes import read_csv_columns
 from sb3_ar4e.experiments.plotting.curves import rolling_mean
@@ -189,8 +190,9 @@ def main() -> None:
             print(diagnostics_figure(group, setting, HERE / f"diagnostics-{setting}.png"))
         return
     rows = [read_run_row(run_dir, window=200) for run_dir in run_dirs]
-    for row in rows:  # runs of one label and seed but different budgets are not seeds of one cell
-        row.label += f", {row.total_timesteps / 1000:,.0f}k steps"
+    labels = distinguishing_labels([read_run_config(run_dir) for run_dir in run_dirs])
+    for row, label in zip(rows, labels, strict=True):  # different budgets are not seeds of one cell
+        row.label = f"{label}, {row.total_timesteps / 1000:,.0f}k steps"
     print(success_markdown(cell_rows(rows), window=200))
     print(run_table(run_dirs))
 

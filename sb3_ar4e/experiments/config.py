@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -129,8 +130,8 @@ class TrainConfig:
     :param triplet_gamma: AR4E's gamma, the weight of the triplet loss L_F2 in L_F (paper: 1.0)
     :param margin: AR4E's triplet margin m (paper: 3e-5)
     :param curiosity_learning_rate: Adam learning rate of the curiosity module (paper: 1e-4, over about 1M
-        updates in 20M steps). Default 1e-3: at 1e-4 and the ~2k updates of a 300k-step run the inverse model
-        stays at chance and r_i stays near 1e-4 per step (measured, docs/results.md)
+        updates in 20M steps). Default 1e-3: at 1e-4 and the ~2k updates of a 300k-step run ICM's inverse model
+        stayed at chance and AR4E's r_i below 4e-3 per step (measured, docs/results.md)
     :param curiosity_epochs: passes of the module over each rollout
     :param curiosity_batch_size: transitions per module update; None: the whole rollout in one step
     :param curiosity_kwargs: further keyword arguments of the module class (e.g. ``reward_clip``)
@@ -245,9 +246,12 @@ class TrainConfig:
             parts.append("finetune")
         return "-".join([*parts, self.setting, f"s{self.seed}"])
 
-    def label(self) -> str:
-        """The name of this run's method in plots, e.g. ``AR4E``, ``ICM``, ``A2C (no curiosity)``.
+    def label(self, hyperparameters: Iterable[str] | None = None) -> str:
+        """The name of this run's method in plots, e.g. ``AR4E``, ``ICM``, ``A2C (no curiosity)``, followed by
+        the hyper-parameters it changes from the defaults, e.g. ``AR4E (eta=1)``.
 
+        :param hyperparameters: name only these of the changed hyper-parameters (None: all of them);
+            :func:`distinguishing_labels` passes the ones that differ among the runs compared
         :return: a label shared by the runs that differ only in seed
         """
         algo = {"recurrent_a2c": "A2C", "a2c": "A2C-FF", "ppo": "PPO", "recurrent_ppo": "PPO"}[self.algo]
@@ -261,6 +265,8 @@ class TrainConfig:
         if self.init_from:
             label += ", fine-tuned"
         changed = self.changed_hyperparameters()
+        if hyperparameters is not None:
+            changed = {name: value for name, value in changed.items() if name in set(hyperparameters)}
         if changed:
             label += " (" + ", ".join(f"{name}={_short(value)}" for name, value in changed.items()) + ")"
         return label
@@ -320,3 +326,16 @@ class TrainConfig:
         differences = self.resolved().differences(requested.resolved(), ignore=RESUMABLE_FIELDS)
         if differences:
             raise ConfigMismatchError(differences, run_dir)
+
+
+def distinguishing_labels(configs: Sequence[TrainConfig]) -> list[str]:
+    """Labels for runs shown together: each names only the hyper-parameters whose values differ among these
+    runs, so a study whose runs all share ``n_envs=2`` reads ``AR4E``, while two learning rates stay apart.
+
+    :param configs: the runs' configs
+    :return: one label per config
+    """
+    resolved = [config.resolved() for config in configs]
+    names = {name for config in configs for name in config.changed_hyperparameters()}
+    varying = {name for name in names if len({json.dumps(getattr(c, name), sort_keys=True) for c in resolved}) > 1}
+    return [config.label(varying) for config in configs]

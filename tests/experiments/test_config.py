@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from sb3_ar4e.experiments import ConfigMismatchError, TrainConfig
+from sb3_ar4e.experiments.config import distinguishing_labels
 from sb3_ar4e.experiments.run_dir import RunDirError, read_run_config, write_run_config
 
 
@@ -89,3 +90,11 @@ def test_label_names_changed_hyperparameters_so_curves_never_merge_them():
         TrainConfig(method="none", env_kwargs={"frame_repeat": 2}).label()
         == 'A2C (no curiosity) (env_kwargs={"frame_repeat": 2})'
     )
+
+
+def test_distinguishing_labels_name_only_what_differs_among_the_runs():
+    shared = {"n_envs": 2, "env_kwargs": {"episode_timeout": 120}}
+    configs = [TrainConfig(method="ar4e", **shared), TrainConfig(method="ar4e", eta=1.0, **shared)]
+    configs.append(TrainConfig(method="none", **shared))
+    assert distinguishing_labels(configs) == ["AR4E", "AR4E (eta=1)", "A2C (no curiosity)"]
+    assert distinguishing_labels(configs[:1]) == ["AR4E"]  # alone, nothing distinguishes it

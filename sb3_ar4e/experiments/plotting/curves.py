@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import EngFormatter, MaxNLocator
 
 from sb3_ar4e.envs import SETTINGS
+from sb3_ar4e.experiments.config import distinguishing_labels
 from sb3_ar4e.experiments.episodes import read_episodes
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config
 
@@ -100,6 +101,8 @@ def plot_learning_curves(
     :return: ``out_path``
     """
     runs = [read_run_curves(run_dir, window) for run_dir in run_dirs]
+    for run, label in zip(runs, distinguishing_labels([read_run_config(d) for d in run_dirs]), strict=True):
+        run.label = label
     if not runs:
         raise ValueError("plot_learning_curves needs at least one run directory")
     settings = [s for s in SETTINGS if any(run.setting == s for run in runs)]

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sb3_ar4e.atomic import write_atomic
+from sb3_ar4e.experiments.config import distinguishing_labels
 from sb3_ar4e.experiments.plotting import plot_runs
-from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
+from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config
 from sb3_ar4e.experiments.study.runner import TrialOutcome, read_outcomes
 from sb3_ar4e.experiments.study.spec import StudyPaths, read_spec
 from sb3_ar4e.experiments.study.tables import RunRow, cell_rows, read_run_row, runs_csv, success_csv, success_markdown
@@ -85,6 +86,9 @@ def write_report(
     files: list[Path] = []
     if rows and plots:
         files += plot_runs([paths.run(name) for name in rows], paths.report, kinds=list(plots), window=window)
+    labels = distinguishing_labels([read_run_config(paths.run(name)) for name in rows])
+    for row, label in zip(rows.values(), labels, strict=True):
+        row.label = label
     cells = cell_rows(list(rows.values()))
     text = f"# Study {paths.root.resolve().name}\n\n"
     text += success_markdown(cells, window) if cells else "No run has started yet.\n"
