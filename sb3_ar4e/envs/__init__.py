@@ -9,7 +9,7 @@ import gymnasium as gym
 
 from sb3_ar4e.envs.my_way_home import DEFAULT_ACTIONS, EPISODE_TIMEOUT_TICS, MyWayHomeEnv
 from sb3_ar4e.envs.settings import ENV_ID_NAMES, SETTINGS, SPAWN_RANGES, normalize_setting
-from sb3_ar4e.envs.vec_env import make_my_way_home_vec_env
+from sb3_ar4e.envs.vec_env import action_names, make_my_way_home_vec_env
 from sb3_ar4e.envs.wad import (
     ARMOUR_POSITION,
     ARMOUR_TID,
@@ -59,6 +59,7 @@ __all__ = [
     "MapThing",
     "MyWayHomeEnv",
     "WadFormatError",
+    "action_names",
     "make_my_way_home_vec_env",
     "normalize_setting",
     "patched_wad_path",

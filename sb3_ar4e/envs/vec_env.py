@@ -50,3 +50,17 @@ def make_my_way_home_vec_env(
         monitor_dir=monitor_dir,
         monitor_kwargs={"info_keywords": ("success",)},
     )
+
+
+def action_names(venv: VecEnv) -> list[str]:
+    """The names of a VecEnv's discrete actions: its envs' ``action_names`` (as :class:`MyWayHomeEnv` has them)
+    where they have them, else ``"0"``, ``"1"``, ...
+
+    :param venv: a VecEnv with a ``Discrete`` action space
+    :raises ValueError: for another action space
+    """
+    if not hasattr(venv.action_space, "n"):
+        raise ValueError(f"action names need a Discrete action space, got {venv.action_space}")
+    if venv.has_attr("action_names"):
+        return [str(name) for name in venv.get_attr("action_names", [0])[0]]
+    return [str(i) for i in range(int(venv.action_space.n))]

@@ -12,6 +12,13 @@ from sb3_ar4e.experiments.episodes import read_csv_columns, read_positions
 DEFAULT_CELL_SIZE = 64.0
 
 
+def _cells(x: np.ndarray, y: np.ndarray, cell_size: float) -> np.ndarray:
+    """Integer (column, row) of the cell under each position, shape (N, 2)."""
+    if not cell_size > 0:
+        raise ValueError(f"cell_size must be a positive number of map units, got {cell_size!r}")
+    return np.floor(np.stack([x, y], axis=1) / cell_size).astype(np.int64)
+
+
 def visited_cells(
     positions_path: str | os.PathLike,
     cell_size: float = DEFAULT_CELL_SIZE,
@@ -26,13 +33,11 @@ def visited_cells(
     :param until_step: and before this env step (None: to the end)
     :return: the number of cells with at least one sampled position
     """
-    if not cell_size > 0:
-        raise ValueError(f"cell_size must be a positive number of map units, got {cell_size!r}")
     positions = read_positions(positions_path)
     keep = positions["step"] >= since_step
     if until_step is not None:
         keep &= positions["step"] < until_step
-    cells = np.floor(np.stack([positions["x"][keep], positions["y"][keep]], axis=1) / cell_size).astype(np.int64)
+    cells = _cells(positions["x"][keep], positions["y"][keep], cell_size)
     return len(np.unique(cells, axis=0)) if len(cells) else 0
 
 
@@ -49,8 +54,7 @@ def cells_per_episode(
     :param cell_size: side of a cell in map units; must be positive
     :return: int64 array, one count per episode
     """
-    if not cell_size > 0:
-        raise ValueError(f"cell_size must be a positive number of map units, got {cell_size!r}")
+    _cells(np.zeros(0), np.zeros(0), cell_size)  # checks cell_size before any file is read
     positions = read_positions(positions_path)
     episodes = read_csv_columns(episodes_path, ("step", "env"))
     counts = np.zeros(len(episodes["step"]), dtype=np.int64)
@@ -60,7 +64,7 @@ def cells_per_episode(
         steps, x, y = positions["step"][mine], positions["x"][mine], positions["y"][mine]
         episode = np.searchsorted(episodes["step"][rows], steps, side="left")
         kept = episode < len(rows)
-        cells = np.stack([episode[kept], np.floor(x[kept] / cell_size), np.floor(y[kept] / cell_size)], axis=1)
-        unique_episodes = np.unique(cells, axis=0)[:, 0].astype(np.int64)
+        cells = np.column_stack([episode[kept], _cells(x[kept], y[kept], cell_size)])
+        unique_episodes = np.unique(cells, axis=0)[:, 0]
         counts[rows] = np.bincount(unique_episodes, minlength=len(rows))
     return counts

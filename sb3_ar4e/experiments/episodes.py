@@ -12,6 +12,8 @@ from typing import IO
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from sb3_ar4e.envs import action_names
+
 EPISODE_COLUMNS: tuple[str, ...] = (
     "step",
     "extrinsic_return",
@@ -176,14 +178,10 @@ class EpisodeLogCallback(BaseCallback):
         :return: name -> share; empty for a non-discrete action space
         """
         actions = getattr(getattr(self.model, "rollout_buffer", None), "actions", None)
-        space = self.training_env.action_space
-        if actions is None or not hasattr(space, "n"):
+        if actions is None or not hasattr(self.training_env.action_space, "n"):
             return {}
-        counts = np.bincount(np.asarray(actions, dtype=np.int64).ravel(), minlength=int(space.n))
-        names = (
-            self.training_env.get_attr("action_names", [0])[0] if self.training_env.has_attr("action_names") else None
-        )
-        names = list(names) if names is not None else [str(i) for i in range(len(counts))]
+        names = action_names(self.training_env)
+        counts = np.bincount(np.asarray(actions, dtype=np.int64).ravel(), minlength=len(names))
         return {name: float(count / max(1, counts.sum())) for name, count in zip(names, counts, strict=True)}
 
     def _on_training_end(self) -> None:

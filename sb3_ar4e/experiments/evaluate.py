@@ -15,7 +15,7 @@ from stable_baselines3.common.type_aliases import PolicyPredictor
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_ar4e.atomic import write_atomic
-from sb3_ar4e.envs import normalize_setting
+from sb3_ar4e.envs import action_names, normalize_setting
 from sb3_ar4e.experiments.builders import make_env
 from sb3_ar4e.experiments.checkpoints import load_checkpoint, resolve_checkpoint
 from sb3_ar4e.experiments.run_dir import RunPaths, read_run_config
@@ -130,14 +130,13 @@ def evaluate(
         callback=record_success,
         warn=False,
     )
-    names = venv.get_attr("action_names", [0])[0] if venv.has_attr("action_names") else None
     return EvaluationResult(
         successes,
         [float(r) for r in returns],
         [int(n) for n in lengths],
         deterministic,
         action_counts=[int(n) for n in action_counts],
-        action_names=list(names) if names is not None else None,
+        action_names=action_names(venv) if len(action_counts) else None,
     )
 
 

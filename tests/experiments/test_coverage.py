@@ -31,6 +31,8 @@ def test_step_window(positions_csv):
 def test_rejects_a_non_positive_cell_size(positions_csv):
     with pytest.raises(ValueError, match="positive number of map units"):
         visited_cells(positions_csv, cell_size=0)
+    with pytest.raises(ValueError, match="positive number of map units"):
+        cells_per_episode(positions_csv, positions_csv, cell_size=-1)
 
 
 def test_cells_per_episode_splits_samples_at_each_envs_episode_ends(positions_csv, tmp_path):
