@@ -3,6 +3,7 @@ method none, pre-training then fine-tuning, and the other algorithms."""
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
 import os
@@ -139,8 +140,12 @@ def test_sigkill_loses_nothing_before_the_last_checkpoint(tmp_path):
             time.sleep(0.2)
         assert process.poll() is None, process.stderr.read().decode()
     finally:
+        engines = live_children(process.pid)
         process.send_signal(signal.SIGKILL)
         process.wait()
+        for pid in engines:  # a SIGKILLed trainer cannot close its engines: the test does, or they leak
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
     checkpoint = latest_checkpoint(run_dir)
     at_checkpoint = read_checkpoint_state(checkpoint)
 
