@@ -11,9 +11,9 @@ import argparse
 
 import numpy as np
 import torch as th
+from random_transitions import random_transitions
 
-from sb3_ar4e import AR4ERewardWrapper, CuriosityModule
-from sb3_ar4e.envs import make_my_way_home_vec_env
+from sb3_ar4e import CuriosityModule
 
 
 def main() -> None:
@@ -24,14 +24,8 @@ def main() -> None:
     args = parser.parse_args()
     th.set_num_threads(1)
     module = CuriosityModule.load(args.module)
-    venv = make_my_way_home_vec_env(args.setting, n_envs=4, seed=7)
-    recorder = AR4ERewardWrapper(venv, module)
-    recorder.reset()
     rng = np.random.default_rng(0)
-    for _ in range(args.steps):
-        recorder.step(rng.integers(0, 4, 4))
-    observations, actions, next_observations = recorder.pop_transitions().batch()
-    venv.close()
+    observations, actions, next_observations, names = random_transitions(args.setting, 4, args.steps, 7, rng, module)
     with th.no_grad():
         encoded, next_encoded = module.encode_observations(observations), module.encode_observations(next_observations)
         errors = np.stack(
@@ -41,7 +35,6 @@ def main() -> None:
             ],
             axis=1,
         )
-    names = venv.get_attr("action_names", [0])[0]
     print(f"mean squared feature error (r_i = eta x this, eta = {module.eta:g}); rows: action taken")
     print(" " * 14 + "".join(f"{'code ' + name:>20}" for name in names))
     for code, name in enumerate(names):

@@ -14,9 +14,9 @@ import time
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from random_transitions import random_transitions
 
-from sb3_ar4e import AR4EModule, AR4ERewardWrapper, ICMModule
-from sb3_ar4e.envs import make_my_way_home_vec_env
+from sb3_ar4e import AR4EModule, ICMModule
 
 
 def main() -> None:
@@ -26,14 +26,8 @@ def main() -> None:
     parser.add_argument("--learning-rates", default="1e-4,1e-3", help="comma-separated Adam learning rates")
     args = parser.parse_args()
     th.set_num_threads(1)
-    venv = make_my_way_home_vec_env("dense", n_envs=8, seed=0)
-    recorder = AR4ERewardWrapper(venv)
-    recorder.reset()
     rng = np.random.default_rng(0)
-    for _ in range(args.steps):
-        recorder.step(rng.integers(0, 4, 8))
-    observations, actions, next_observations = recorder.pop_transitions().batch()
-    venv.close()
+    observations, actions, next_observations, _ = random_transitions("dense", 8, args.steps, 0, rng)
     order = rng.permutation(len(actions))
     held_out, train = order[: len(order) // 5], order[len(order) // 5 :]
     space = spaces.Box(0, 255, (1, 42, 42), np.uint8)

@@ -1,0 +1,32 @@
+"""Random-policy MyWayHome transitions recorded by the reward wrapper, shared by the probes."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sb3_ar4e import AR4ERewardWrapper, CuriosityModule
+from sb3_ar4e.envs import action_names, make_my_way_home_vec_env
+
+
+def random_transitions(
+    setting: str, n_envs: int, steps: int, seed: int, rng: np.random.Generator, module: CuriosityModule | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+    """Step ``n_envs`` envs ``steps`` times with uniformly random actions.
+
+    :param setting: dense, sparse or very_sparse
+    :param n_envs: envs stepped together
+    :param steps: vec-env steps
+    :param seed: the envs' seed
+    :param rng: draws the actions (the caller may go on using it)
+    :param module: the wrapper's curiosity module (None: a fresh AR4E module, unused here)
+    :return: s_t, a_t, s_t+1 (terminal frames where episodes ended) and the action names
+    """
+    venv = make_my_way_home_vec_env(setting, n_envs=n_envs, seed=seed)
+    try:
+        recorder = AR4ERewardWrapper(venv, module)
+        recorder.reset()
+        for _ in range(steps):
+            recorder.step(rng.integers(0, venv.action_space.n, n_envs))
+        return (*recorder.pop_transitions().batch(), action_names(venv))
+    finally:
+        venv.close()
