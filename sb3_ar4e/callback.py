@@ -9,6 +9,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from sb3_ar4e.curiosity import CuriosityModule
+from sb3_ar4e.envs import action_names
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 
@@ -32,7 +33,8 @@ def find_reward_wrapper(venv: VecEnv | None) -> AR4ERewardWrapper:
 class AR4ECallback(BaseCallback):
     """Finds the :class:`~sb3_ar4e.AR4ERewardWrapper` in the model's env chain and trains its module on
     the rollout's recorded transitions at each rollout end. Logs under ``curiosity/``: the module's loss
-    and its parts, inverse accuracy, and the rollout's mean intrinsic and extrinsic rewards.
+    and its parts, inverse accuracy, mean ||phi||^2, the forward error relative to the feature change, the
+    rollout's mean intrinsic and extrinsic rewards and the mean intrinsic reward of each action.
 
     :param n_epochs: passes over each rollout's transitions
     :param batch_size: transitions per module update; None trains on the whole rollout in one step
@@ -91,6 +93,10 @@ class AR4ECallback(BaseCallback):
         self.logger.record("curiosity/extrinsic_reward_mean", extrinsic)
         self.logger.record("curiosity/intrinsic_reward_mean", intrinsic)
         self.logger.record("curiosity/n_updates", self.module.n_updates)
+        names = action_names(self.wrapper)
+        for name, value in zip(names, self.wrapper.pop_intrinsic_by_action(), strict=True):
+            if np.isfinite(value):
+                self.logger.record(f"curiosity/intrinsic_reward_by_action/{name}", float(value))
 
     def _on_training_end(self) -> None:
         if self.save_path is not None:

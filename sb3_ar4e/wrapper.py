@@ -7,6 +7,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from sb3_ar4e.curiosity import AR4EModule, CuriosityModule
+from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.curiosity.spaces import spaces_match
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
 from sb3_ar4e.transitions import TransitionRecorder, Transitions
@@ -30,6 +31,14 @@ class AR4ERewardWrapper(VecEnvWrapper):
     :param intrinsic_only: give the agent r_i only, no extrinsic reward (self-supervised pre-training)
     :param record_transitions: keep the transitions for the callback to train the module on
     :param max_recorded_steps: keep at most this many recent steps when nothing pops them
+    :param episodic_novelty: multiply r_i by 1 / sqrt(visits of s_t+1's code in the episode): ``"phi"``
+        (SimHash of the module's features), ``"frame"`` (a coarse frame), an :class:`EpisodicNovelty`, or None
+        (default, the paper's reward)
+    :param total_reward_clip: clip r_e + r_i to [-c, c], as the ICM reference clips its total reward to
+        [-1, 1]; None (default) does not clip
+    :param truncation_as_terminal: drop ``TimeLimit.truncated`` from the infos, so SB3 does not bootstrap a
+        timeout with the value of its last frame (the ICM reference treats a timeout as terminal; with a
+        positive r_i every step, bootstrapping makes going on worth more than reaching the goal)
     """
 
     def __init__(
@@ -39,7 +48,17 @@ class AR4ERewardWrapper(VecEnvWrapper):
         intrinsic_only: bool = False,
         record_transitions: bool = True,
         max_recorded_steps: int = 10_000,
+        episodic_novelty: str | EpisodicNovelty | None = None,
+        total_reward_clip: float | None = None,
+        truncation_as_terminal: bool = False,
     ) -> None:
+        if not isinstance(venv, VecEnv):
+            raise TypeError(
+                f"AR4ERewardWrapper wraps a VecEnv (e.g. DummyVecEnv([lambda: env]) or make_vec_env), got "
+                f"{type(venv).__name__}"
+            )
+        if total_reward_clip is not None and not total_reward_clip > 0:
+            raise ValueError(f"total_reward_clip must be positive or None, got {total_reward_clip}")
         super().__init__(venv)
         if module is None:
             module = AR4EModule(venv.observation_space, venv.action_space, noop_action=_noop_action(venv))
@@ -52,7 +71,12 @@ class AR4ERewardWrapper(VecEnvWrapper):
                 f"{module.action_space}, but the VecEnv has {venv.observation_space} and {venv.action_space}"
             )
         self.module = module
-        self.reward_stream = IntrinsicRewardStream(module)
+        if isinstance(episodic_novelty, str):
+            episodic_novelty = EpisodicNovelty(episodic_novelty)
+        self.episodic_novelty = episodic_novelty
+        self.reward_stream = IntrinsicRewardStream(module, episodic_novelty)
+        self.total_reward_clip = total_reward_clip
+        self.truncation_as_terminal = truncation_as_terminal
         self.intrinsic_only = intrinsic_only
         self.record_transitions = record_transitions
         self.recorder = TransitionRecorder(max_recorded_steps)
@@ -61,6 +85,8 @@ class AR4ERewardWrapper(VecEnvWrapper):
         self._episode_intrinsic = np.zeros(self.num_envs, dtype=np.float64)
         self._reward_sums = np.zeros(2, dtype=np.float64)  # extrinsic, intrinsic since the last pop
         self._reward_count = 0
+        n_actions = int(getattr(venv.action_space, "n", 0))
+        self._intrinsic_by_action = np.zeros((2, n_actions), dtype=np.float64)  # sums, counts since the pop
 
     def reset(self) -> VecEnvObs:
         observations = self.venv.reset()
@@ -96,6 +122,9 @@ class AR4ERewardWrapper(VecEnvWrapper):
         extrinsic = np.asarray(extrinsic, dtype=np.float32)
         self._reward_sums += (extrinsic.sum(), intrinsic.sum())
         self._reward_count += len(extrinsic)
+        actions = self._actions.reshape(-1).astype(np.int64)
+        np.add.at(self._intrinsic_by_action, (0, actions), intrinsic)
+        np.add.at(self._intrinsic_by_action, (1, actions), 1.0)
         self._episode_intrinsic += intrinsic
         for i, info in enumerate(infos):
             info["extrinsic_reward"] = float(extrinsic[i])
@@ -103,8 +132,12 @@ class AR4ERewardWrapper(VecEnvWrapper):
             if dones[i]:
                 info["intrinsic_return"] = float(self._episode_intrinsic[i])
                 self._episode_intrinsic[i] = 0.0
+                if self.truncation_as_terminal:
+                    info.pop("TimeLimit.truncated", None)
         rewards = intrinsic if self.intrinsic_only else extrinsic + intrinsic
-        return observations, rewards, dones, infos
+        if self.total_reward_clip is not None:
+            rewards = np.clip(rewards, -self.total_reward_clip, self.total_reward_clip)
+        return observations, rewards.astype(np.float32), dones, infos
 
     def pop_transitions(self) -> Transitions:
         """The transitions recorded since the last call (the callback trains the module on them).
@@ -124,6 +157,18 @@ class AR4ERewardWrapper(VecEnvWrapper):
         self._reward_sums[:] = 0.0
         self._reward_count = 0
         return float(extrinsic), float(intrinsic)
+
+    def pop_intrinsic_by_action(self) -> np.ndarray:
+        """Mean intrinsic reward of each action's transitions since the last call (a reward that pays turns
+        more than forward moves shows here before the agent learns to spin).
+
+        :return: shape (n_actions,); NaN for an action not taken
+        """
+        sums, counts = self._intrinsic_by_action
+        with np.errstate(invalid="ignore", divide="ignore"):
+            means = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+        self._intrinsic_by_action[:] = 0.0
+        return means
 
 
 def _noop_action(venv: VecEnv) -> int | None:

@@ -133,3 +133,56 @@ def test_reward_stream_expires_after_training(scripted_venv):
     after_obs = env.pop_transitions().batch()
     expected = env.module.intrinsic_reward(before, actions, after_obs[2])
     np.testing.assert_allclose([info["intrinsic_reward"] for info in infos], expected, rtol=1e-4, atol=1e-8)
+
+
+def test_a_plain_gym_env_gets_an_error_that_asks_for_a_vecenv(scripted_venv):
+    with pytest.raises(TypeError, match="wraps a VecEnv"):
+        AR4ERewardWrapper(scripted_venv.envs[0])
+
+
+def test_truncation_as_terminal_drops_the_timeout_flag_so_sb3_does_not_bootstrap(make_venv):
+    venv = make_venv()
+    venv.envs[0].step = lambda action, env=venv.envs[0]: (*type(env).step(env, action)[:2], False, True, {})
+    for as_terminal in (False, True):
+        env = AR4ERewardWrapper(venv, truncation_as_terminal=as_terminal)
+        env.reset()
+        *_, dones, infos = env.step(np.zeros(2, dtype=np.int64))
+        assert dones[0] and ("TimeLimit.truncated" in infos[0]) is not as_terminal
+        assert "terminal_observation" in infos[0]
+
+
+def test_total_reward_clip_bounds_extrinsic_plus_intrinsic(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv, total_reward_clip=0.5)
+    for _, _, rewards, _, infos in run(env, 6):
+        totals = [info["extrinsic_reward"] + info["intrinsic_reward"] for info in infos]
+        np.testing.assert_allclose(rewards, np.clip(totals, -0.5, 0.5), rtol=1e-6)
+    with pytest.raises(ValueError, match="total_reward_clip"):
+        AR4ERewardWrapper(scripted_venv, total_reward_clip=0.0)
+
+
+def test_intrinsic_reward_by_action_is_the_mean_of_each_actions_rewards(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv)
+    steps = run(env, 10)
+    actions = np.concatenate([a for a, *_ in steps])
+    intrinsic = np.concatenate([[info["intrinsic_reward"] for info in infos] for *_, infos in steps])
+    means = env.pop_intrinsic_by_action()
+    for action in range(4):
+        taken = actions == action
+        expected = intrinsic[taken].mean() if taken.any() else np.nan
+        np.testing.assert_allclose(means[action], expected, rtol=1e-5)
+    assert np.isnan(env.pop_intrinsic_by_action()).all()  # popped
+
+
+def test_episodic_novelty_divides_a_revisited_states_reward_by_the_root_of_its_visits(make_venv):
+    module = AR4EModule(spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3)
+    plain = AR4ERewardWrapper(make_venv(), module)
+    counted = AR4ERewardWrapper(make_venv(), module, episodic_novelty="frame")
+    # Every frame of a scripted env is uniform grey, so the coarse frame code repeats within an episode only
+    # where the grey levels fall into one bucket: codes 0..31 share the first of 8 levels.
+    plain_steps, counted_steps = run(plain, 2), run(counted, 2)
+    for (_, _, _, _, plain_infos), (_, _, _, _, counted_infos), visits in zip(
+        plain_steps, counted_steps, (1, 2), strict=True
+    ):
+        assert counted_infos[0]["intrinsic_reward"] == pytest.approx(
+            plain_infos[0]["intrinsic_reward"] / np.sqrt(visits), rel=1e-5
+        )

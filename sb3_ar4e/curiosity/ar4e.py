@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.encoding import Encoding
-from sb3_ar4e.curiosity.loss import CuriosityLoss
+from sb3_ar4e.curiosity.loss import CuriosityLoss, feature_diagnostics
 from sb3_ar4e.networks import StateTransitionNetwork, inverse_model
 
 #: Table III's rows: name -> (forward terms, inverse model on). "L_F" is L_F1 + gamma * L_F2.
@@ -55,11 +55,16 @@ class AR4EModule(CuriosityModule):
         dims; with "sum" the forward losses outweigh L_I 256-fold, phi collapses before the inverse model learns
         (measured on MyWayHome: inverse accuracy at chance after 1,200 updates) and eta=10 rewards are huge
     :param reward_clip: clip rewards to [0, reward_clip]; None (default) leaves them as eq. 6 gives them
-    :param normalize_reward: divide rewards by their running std (default False: the paper does not)
+    :param normalize_reward: None (default, the paper's eq. 6); "reward" (or True) divides the error by its
+        running std; "return" by the running std of its discounted return (RND, Burda et al.); eta then scales
+        the normalised reward
     :param max_grad_norm: gradient-norm clip of the module's update (40, A3C's value); None does not clip
     :param detach_target: stop gradients through phi(s_t+1) in L_F1/L_F2 (default False: eq. 8 trains
         prediction and target jointly, as ICM's reference does)
     :param device: torch device
+    :param normalize_features: L2-normalise phi and phi_bar in the losses and the reward (default False; the
+        paper's V.E remedy for rewards that measure the features' size)
+    :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     """
 
     def __init__(
@@ -76,22 +81,26 @@ class AR4EModule(CuriosityModule):
         feature_dim: int = 256,
         feature_reduction: str = "mean",
         reward_clip: float | None = None,
-        normalize_reward: bool = False,
+        normalize_reward: bool | str | None = None,
         max_grad_norm: float | None = 40.0,
         detach_target: bool = False,
         device: th.device | str = "auto",
+        normalize_features: bool = False,
+        reward_gamma: float = 0.99,
     ) -> None:
         super().__init__(
             observation_space,
             action_space,
-            eta,
-            learning_rate,
-            feature_reduction,
-            reward_clip,
-            normalize_reward,
-            max_grad_norm,
-            detach_target,
-            device,
+            eta=eta,
+            learning_rate=learning_rate,
+            feature_reduction=feature_reduction,
+            reward_clip=reward_clip,
+            normalize_reward=normalize_reward,
+            max_grad_norm=max_grad_norm,
+            detach_target=detach_target,
+            device=device,
+            normalize_features=normalize_features,
+            reward_gamma=reward_gamma,
         )
         if noop_action is not None and not 0 <= noop_action < self.n_actions:
             raise ValueError(f"noop_action must be an action index in [0, {self.n_actions}) or None, got {noop_action}")
@@ -113,6 +122,7 @@ class AR4EModule(CuriosityModule):
     def config(self) -> dict[str, Any]:
         names = ("noop_action", "beta", "gamma", "eta", "margin", "learning_rate", "losses", "feature_dim")
         names += ("feature_reduction", "reward_clip", "normalize_reward", "max_grad_norm", "detach_target")
+        names += ("normalize_features", "reward_gamma")
         return {name: getattr(self, name) for name in names}
 
     def encode(self, images: th.Tensor) -> Encoding:
@@ -123,7 +133,7 @@ class AR4EModule(CuriosityModule):
         """
         trunk = self.forward_model.trunk(images)
         no_action = self.arm_responses()[self.noop_code]
-        return trunk, self.forward_model.predict(trunk, no_action.expand(len(images), -1, -1, -1))
+        return trunk, self.unit_features(self.forward_model.predict(trunk, no_action.expand(len(images), -1, -1, -1)))
 
     def arm_responses(self) -> th.Tensor:
         """The ARM's response to every action code; without gradients it is kept until the weights change,
@@ -154,7 +164,7 @@ class AR4EModule(CuriosityModule):
         :param actions: int64 codes, shape (B,)
         :return: shape (B, feature_dim)
         """
-        return self.forward_model.predict(trunk, self.arm_responses()[actions])
+        return self.unit_features(self.forward_model.predict(trunk, self.arm_responses()[actions]))
 
     def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
         return self.reduce_features((self.predict(encoded[0], actions) - next_encoded[1]) ** 2)
@@ -197,4 +207,5 @@ class AR4EModule(CuriosityModule):
             inverse = F.cross_entropy(logits, actions)
             accuracy = (logits.argmax(dim=1) == actions).float().mean()
         total = self.beta * forward + (1.0 - self.beta) * inverse
-        return CuriosityLoss(total, regression.detach(), triplet.detach(), inverse.detach(), accuracy)
+        norm, relative = feature_diagnostics(features, next_features, prediction)
+        return CuriosityLoss(total, regression.detach(), triplet.detach(), inverse.detach(), accuracy, norm, relative)

@@ -12,13 +12,14 @@ from typing import Any
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.utils import get_device
 from torch import nn
+from torch.nn import functional as F
 
 from sb3_ar4e.atomic import atomic_open
 from sb3_ar4e.curiosity.encoding import Encoding, select
 from sb3_ar4e.curiosity.loss import CuriosityLoss
+from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, normalization_mode
 from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
 from sb3_ar4e.networks import count_parameters
 
@@ -37,10 +38,14 @@ class CuriosityModule(nn.Module, ABC):
     :param learning_rate: Adam's learning rate
     :param feature_reduction: "sum" (the paper's squared L2 norm) or "mean" over feature dimensions
     :param reward_clip: clip intrinsic rewards to [0, reward_clip]; None leaves them unclipped
-    :param normalize_reward: divide intrinsic rewards by a running standard deviation of them
+    :param normalize_reward: None; "reward" (or True) divides the error by its running std; "return" by the
+        running std of its discounted return (see :class:`IntrinsicRewardNormalizer`); eta then scales the result
     :param max_grad_norm: clip the module's gradient norm at this value; None does not clip
     :param detach_target: stop the gradient through phi(s_t+1) in the forward losses
     :param device: torch device, "auto" picks CUDA when available
+    :param normalize_features: L2-normalise phi and the prediction to unit length in the losses and the reward
+        (the paper's V.E remedy for rewards that grow with the features' magnitude)
+    :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     """
 
     def __init__(
@@ -51,10 +56,12 @@ class CuriosityModule(nn.Module, ABC):
         learning_rate: float,
         feature_reduction: str,
         reward_clip: float | None,
-        normalize_reward: bool,
+        normalize_reward: bool | str | None,
         max_grad_norm: float | None,
         detach_target: bool,
         device: th.device | str,
+        normalize_features: bool = False,
+        reward_gamma: float = 0.99,
     ) -> None:
         super().__init__()
         if feature_reduction not in FEATURE_REDUCTIONS:
@@ -67,11 +74,15 @@ class CuriosityModule(nn.Module, ABC):
         self.learning_rate = learning_rate
         self.feature_reduction = feature_reduction
         self.reward_clip = reward_clip
-        self.normalize_reward = normalize_reward
+        self.normalize_reward = normalization_mode(normalize_reward)
         self.max_grad_norm = max_grad_norm
         self.detach_target = detach_target
+        self.normalize_features = bool(normalize_features)
+        self.reward_gamma = reward_gamma
         self.device = get_device(device)
-        self.reward_rms = RunningMeanStd(shape=())
+        self.reward_normalizer = (
+            IntrinsicRewardNormalizer(self.normalize_reward, reward_gamma) if self.normalize_reward else None
+        )
         self.n_updates = 0
         self._weights_version = 0
         # Loading weights by hand must expire cached encodings too.
@@ -137,6 +148,22 @@ class CuriosityModule(nn.Module, ABC):
         """Changes whenever the weights do (a training step or a state load): cached encodings expire."""
         return self._weights_version
 
+    def unit_features(self, features: th.Tensor) -> th.Tensor:
+        """Features as the losses and the reward see them: L2-normalised with ``normalize_features``.
+
+        :param features: shape (B, feature_dim)
+        :return: the same shape
+        """
+        return F.normalize(features, dim=1) if self.normalize_features else features
+
+    def features(self, encoded: Encoding) -> th.Tensor:
+        """phi(s) of an encoding (its last tensor), for diagnostics and episodic state codes.
+
+        :param encoded: :meth:`encode` of some states
+        :return: shape (B, feature_dim)
+        """
+        return encoded[-1]
+
     def reduce_features(self, squared: th.Tensor) -> th.Tensor:
         """Sum or mean of squared differences over the feature dimension.
 
@@ -185,19 +212,28 @@ class CuriosityModule(nn.Module, ABC):
             error = self.prediction_error(*self._encode_transitions(observations, actions, next_observations))
         return self.reward_from_error(error)
 
-    def reward_from_error(self, error: th.Tensor) -> np.ndarray:
-        """eta times the prediction error, then the optional normalisation and clipping.
+    def reward_from_error(
+        self, error: th.Tensor, factor: np.ndarray | None = None, dones: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Rewards from prediction errors: ``eta * error`` (eq. 6), times an episodic factor if given; with
+        ``normalize_reward`` the error is divided by the running std first, so eta is then the scale of the
+        normalised reward; then the optional clip.
 
         :param error: :meth:`prediction_error`, shape (B,)
+        :param factor: a per-transition factor on the error (e.g. :class:`EpisodicNovelty`'s), or None
+        :param dones: for one VecEnv step, which envs' episodes ended (``"return"`` normalisation tracks each
+            env's return); None for any other batch, which ``"return"`` scales without updating its statistics
         :return: float32 rewards, shape (B,)
         """
-        reward = self.eta * error.float().cpu().numpy()
-        if self.normalize_reward:
-            self.reward_rms.update(reward.astype(np.float64))
-            reward = reward / np.sqrt(self.reward_rms.var + 1e-8)
+        reward = error.double().cpu().numpy()
+        if factor is not None:
+            reward = reward * factor
+        if self.reward_normalizer is not None:
+            reward = self.reward_normalizer(reward, dones)
+        reward = self.eta * reward
         if self.reward_clip is not None:
             reward = np.clip(reward, 0.0, self.reward_clip)
-        return reward.astype(np.float32)
+        return np.asarray(reward, dtype=np.float32)
 
     def loss(self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray) -> dict[str, float]:
         """The loss and its parts on a batch, without training.
@@ -283,7 +319,7 @@ class CuriosityModule(nn.Module, ABC):
             "action_space": self.action_space,
             "weights": copy.deepcopy(self.state_dict()),
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
-            "reward_rms": (self.reward_rms.mean, self.reward_rms.var, self.reward_rms.count),
+            "reward_normalizer": self.reward_normalizer.get_state() if self.reward_normalizer else None,
             "n_updates": self.n_updates,
         }
 
@@ -296,7 +332,8 @@ class CuriosityModule(nn.Module, ABC):
             raise ValueError(f"State of a {state.get('class')} cannot be loaded into a {type(self).__name__}")
         self.load_state_dict(state["weights"])
         self.optimizer.load_state_dict(state["optimizer"])
-        self.reward_rms.mean, self.reward_rms.var, self.reward_rms.count = state["reward_rms"]
+        if self.reward_normalizer is not None and state.get("reward_normalizer"):
+            self.reward_normalizer.set_state(state["reward_normalizer"])
         self.n_updates = state["n_updates"]
 
     def save(self, path: str | os.PathLike) -> None:

@@ -11,7 +11,7 @@ from torch import nn
 
 from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.encoding import Encoding
-from sb3_ar4e.curiosity.loss import CuriosityLoss
+from sb3_ar4e.curiosity.loss import CuriosityLoss, feature_diagnostics
 from sb3_ar4e.networks import UniverseHead, inverse_model
 
 
@@ -31,10 +31,13 @@ class ICMModule(CuriosityModule):
     :param feature_reduction: "sum" (reference, with its 0.5 factor) or "mean" over phi's dims
     :param reward_clip: clip rewards to [0, reward_clip] (default 1.0: the reference clips the total reward
         to [-1, 1], which on MyWayHome's tiny living reward amounts to clipping the bonus at 1)
-    :param normalize_reward: divide rewards by their running std (default False)
+    :param normalize_reward: None (default); "reward" (or True) divides the error by its running std; "return"
+        by the running std of its discounted return; eta then scales the normalised reward
     :param max_grad_norm: gradient-norm clip (reference: 40); None does not clip
     :param detach_target: stop gradients through phi(s_t+1) in the forward loss (reference: False)
     :param device: torch device
+    :param normalize_features: L2-normalise phi and the forward model's prediction (default False)
+    :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     """
 
     def __init__(
@@ -47,22 +50,26 @@ class ICMModule(CuriosityModule):
         learning_rate: float = 1e-4,
         feature_reduction: str = "sum",
         reward_clip: float | None = 1.0,
-        normalize_reward: bool = False,
+        normalize_reward: bool | str | None = None,
         max_grad_norm: float | None = 40.0,
         detach_target: bool = False,
         device: th.device | str = "auto",
+        normalize_features: bool = False,
+        reward_gamma: float = 0.99,
     ) -> None:
         super().__init__(
             observation_space,
             action_space,
-            eta,
-            learning_rate,
-            feature_reduction,
-            reward_clip,
-            normalize_reward,
-            max_grad_norm,
-            detach_target,
-            device,
+            eta=eta,
+            learning_rate=learning_rate,
+            feature_reduction=feature_reduction,
+            reward_clip=reward_clip,
+            normalize_reward=normalize_reward,
+            max_grad_norm=max_grad_norm,
+            detach_target=detach_target,
+            device=device,
+            normalize_features=normalize_features,
+            reward_gamma=reward_gamma,
         )
         self.beta, self.loss_scale = beta, loss_scale
         layout = self.layout
@@ -75,7 +82,7 @@ class ICMModule(CuriosityModule):
     @property
     def config(self) -> dict[str, Any]:
         names = ("beta", "eta", "loss_scale", "learning_rate", "feature_reduction", "reward_clip")
-        names += ("normalize_reward", "max_grad_norm", "detach_target")
+        names += ("normalize_reward", "max_grad_norm", "detach_target", "normalize_features", "reward_gamma")
         return {name: getattr(self, name) for name in names}
 
     def encode(self, images: th.Tensor) -> Encoding:
@@ -84,18 +91,31 @@ class ICMModule(CuriosityModule):
         :param images: network input, float (B, C, H, W)
         :return: (phi (B, phi_dim),)
         """
-        return (self.encoder(images),)
+        return (self.unit_features(self.encoder(images)),)
+
+    def predict(self, features: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """The forward model's phi_hat(s_t+1) from phi(s_t) and a_t.
+
+        :param features: phi(s_t), shape (B, phi_dim)
+        :param actions: int64 a_t, shape (B,)
+        :return: shape (B, phi_dim)
+        """
+        one_hot = F.one_hot(actions, self.n_actions).to(features.dtype)
+        return self.unit_features(self.forward_model(th.cat([features, one_hot], dim=1)))
 
     def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
-        one_hot = F.one_hot(actions, self.n_actions).to(encoded[0].dtype)
-        prediction = self.forward_model(th.cat([encoded[0], one_hot], dim=1))
-        target = next_encoded[0].detach() if self.detach_target else next_encoded[0]
+        return self._error(self.predict(encoded[0], actions), next_encoded[0])
+
+    def _error(self, prediction: th.Tensor, next_features: th.Tensor) -> th.Tensor:
+        target = next_features.detach() if self.detach_target else next_features
         return 0.5 * self.reduce_features((prediction - target) ** 2)
 
     def compute_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
-        forward = self.prediction_error(encoded, actions, next_encoded).mean()
+        prediction = self.predict(encoded[0], actions)
+        forward = self._error(prediction, next_encoded[0]).mean()
         logits = self.inverse_model(th.cat([encoded[0], next_encoded[0]], dim=1))
         inverse = F.cross_entropy(logits, actions)
         accuracy = (logits.argmax(dim=1) == actions).float().mean()
         total = self.loss_scale * ((1.0 - self.beta) * inverse + self.beta * forward)
-        return CuriosityLoss(total, forward.detach(), forward.new_zeros(()), inverse.detach(), accuracy)
+        norm, relative = feature_diagnostics(encoded[0], next_encoded[0], prediction)
+        return CuriosityLoss(total, forward.detach(), forward.new_zeros(()), inverse.detach(), accuracy, norm, relative)

@@ -16,6 +16,10 @@ class CuriosityLoss:
     :param forward_triplet: L_F2, the triplet ranking loss (eq. 5); zero for ICM
     :param inverse: L_I, the inverse model's cross-entropy
     :param inverse_accuracy: fraction of actions the inverse model classifies right (NaN for a row without L_I)
+    :param feature_norm: mean ||phi(s_t+1)||^2 (summed over dims): features that grow without bound make
+        rewards that measure their size, not novelty
+    :param relative_forward_error: mean ||phi_bar(s_t+1) - phi(s_t+1)||^2 over mean ||phi(s_t+1) - phi(s_t)||^2:
+        below 1 the forward model predicts better than "nothing changes"
     """
 
     total: th.Tensor
@@ -23,7 +27,26 @@ class CuriosityLoss:
     forward_triplet: th.Tensor
     inverse: th.Tensor
     inverse_accuracy: th.Tensor
+    feature_norm: th.Tensor
+    relative_forward_error: th.Tensor
 
     def as_floats(self) -> dict[str, float]:
         """:return: every part as a python float, keyed by name"""
         return {name: float(value.detach()) for name, value in vars(self).items()}
+
+
+def feature_diagnostics(
+    features: th.Tensor, next_features: th.Tensor, prediction: th.Tensor
+) -> tuple[th.Tensor, th.Tensor]:
+    """The ``feature_norm`` and ``relative_forward_error`` of :class:`CuriosityLoss`, without gradients.
+
+    :param features: phi(s_t), shape (B, d)
+    :param next_features: phi(s_t+1)
+    :param prediction: phi_bar(s_t+1)
+    :return: (mean ||phi(s_t+1)||^2, forward error relative to the feature change)
+    """
+    with th.no_grad():
+        norm = next_features.pow(2).sum(dim=1).mean()
+        change = (next_features - features).pow(2).sum(dim=1).mean()
+        error = (prediction - next_features).pow(2).sum(dim=1).mean()
+        return norm, error / change.clamp_min(1e-12)

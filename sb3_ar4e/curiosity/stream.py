@@ -7,6 +7,7 @@ import torch as th
 
 from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.encoding import Encoding
+from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 
 
 class IntrinsicRewardStream:
@@ -15,17 +16,26 @@ class IntrinsicRewardStream:
     ended (s_t+1 is the terminal frame, the next s_t a reset frame) or after the module's weights changed
     is a frame encoded again.
 
+    Each step's errors get the episodic factor when there is one, then the module's :meth:`reward_from_error`
+    (which sees the step's episode ends, so ``"return"`` normalisation tracks each env).
+
     :param module: the curiosity module
+    :param novelty: an episodic factor on the rewards, or None
     """
 
-    def __init__(self, module: CuriosityModule) -> None:
+    def __init__(self, module: CuriosityModule, novelty: EpisodicNovelty | None = None) -> None:
         self.module = module
+        self.novelty = novelty
         self._encoded: Encoding | None = None
         self._version = -1
 
     def reset(self) -> None:
-        """Forget the cached encoding (call when the VecEnv is reset)."""
+        """Forget the cached encoding, the episodic counts and the running returns (the VecEnv was reset)."""
         self._encoded = None
+        if self.novelty is not None:
+            self.novelty.reset()
+        if self.module.reward_normalizer is not None:
+            self.module.reward_normalizer.reset()
 
     def step(
         self,
@@ -52,9 +62,15 @@ class IntrinsicRewardStream:
             error, next_encoded = module.error_and_next_encoding(
                 self._encoded, module.action_tensor(actions), next_images
             )
+            factor = None
+            if self.novelty is not None:
+                features = module.features(next_encoded).float().cpu().numpy() if self.novelty.code == "phi" else None
+                factor = self.novelty.factor(self.novelty.codes(features, next_observations), done_rows)
             if len(done_rows):
                 rows = th.as_tensor(done_rows, device=module.device)
                 reset_encoded = module.encode_observations(new_observations[done_rows])
                 next_encoded = tuple(t.index_copy(0, rows, r) for t, r in zip(next_encoded, reset_encoded, strict=True))
         self._encoded, self._version = next_encoded, module.weights_version
-        return module.reward_from_error(error)
+        dones = np.zeros(len(error), dtype=bool)
+        dones[done_rows] = True
+        return module.reward_from_error(error, factor, dones)

@@ -79,6 +79,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "curiosity_epochs",
         "curiosity_batch_size",
         "curiosity_kwargs",
+        "wrapper_kwargs",
     }
 )
 
@@ -135,6 +136,8 @@ class TrainConfig:
     :param curiosity_epochs: passes of the module over each rollout
     :param curiosity_batch_size: transitions per module update; None: the whole rollout in one step
     :param curiosity_kwargs: further keyword arguments of the module class (e.g. ``reward_clip``)
+    :param wrapper_kwargs: further keyword arguments of :class:`~sb3_ar4e.AR4ERewardWrapper` (e.g.
+        ``episodic_novelty``, ``total_reward_clip``, ``truncation_as_terminal``)
     :param learning_rate: Adam learning rate of the policy (paper: 1e-4)
     :param n_steps: steps per env in a rollout, and the BPTT length (A3C: 20)
     :param gamma: discount factor (A3C: 0.99)
@@ -172,6 +175,7 @@ class TrainConfig:
     curiosity_epochs: int = 1
     curiosity_batch_size: int | None = None
     curiosity_kwargs: dict[str, Any] = field(default_factory=dict)
+    wrapper_kwargs: dict[str, Any] = field(default_factory=dict)
     learning_rate: float = 1e-4
     n_steps: int = 20
     gamma: float = 0.99
@@ -201,6 +205,8 @@ class TrainConfig:
             raise ValueError("intrinsic_only needs a curiosity method ('ar4e' or 'icm'): method 'none' has no r_i")
         if self.method == "none" and (self.eta is not None or self.beta is not None):
             raise ValueError("eta and beta set the curiosity module; method 'none' has none")
+        if self.method == "none" and (self.curiosity_kwargs or self.wrapper_kwargs):
+            raise ValueError("curiosity_kwargs and wrapper_kwargs set the curiosity module; method 'none' has none")
         positive = ("n_envs", "n_steps", "checkpoint_freq", "keep_checkpoints", "position_interval", "stats_window")
         for name in (*positive, "log_interval", "torch_threads", "curiosity_epochs"):
             if int(getattr(self, name)) < 1:
@@ -210,7 +216,7 @@ class TrainConfig:
         if "setting" in self.env_kwargs:
             raise ValueError("give the setting as TrainConfig.setting, not in env_kwargs")
         # JSON-normal dicts (tuples become lists), so a config read back from config.json compares equal
-        for name in ("curiosity_kwargs", "algo_kwargs", "env_kwargs"):
+        for name in ("curiosity_kwargs", "wrapper_kwargs", "algo_kwargs", "env_kwargs"):
             setattr(self, name, json.loads(json.dumps(getattr(self, name))))
 
     @property

@@ -166,7 +166,7 @@ def train(
     try:
         module = make_curiosity_module(config, venv)
         if module is not None:
-            env = AR4ERewardWrapper(venv, module, intrinsic_only=config.intrinsic_only)
+            env = AR4ERewardWrapper(venv, module, intrinsic_only=config.intrinsic_only, **config.wrapper_kwargs)
         if start is not None:
             model, state = load_checkpoint(start, config, env, module)
             env.seed(env_seed)  # SB3's load re-seeds the envs with the run's seed

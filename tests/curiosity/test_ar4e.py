@@ -145,10 +145,10 @@ def test_save_and_load_restore_weights_optimizer_and_rewards(tmp_path):
     module.save(tmp_path / "module.pt")
     loaded = CuriosityModule.load(tmp_path / "module.pt")
     assert isinstance(loaded, AR4EModule) and loaded.config == module.config
-    assert loaded.n_updates == 1 and loaded.reward_rms.count == module.reward_rms.count
+    assert loaded.n_updates == 1 and loaded.reward_normalizer.count == module.reward_normalizer.count
     assert loaded.optimizer.state_dict()["state"][0]["step"] == 1
     # Same state: the same next update and the same rewards.
-    module.reward_rms.update(np.ones(1)), loaded.reward_rms.update(np.ones(1))
+    module.reward_normalizer.update(np.ones(1)), loaded.reward_normalizer.update(np.ones(1))
     np.testing.assert_allclose(
         loaded.intrinsic_reward(obs, actions, next_obs), module.intrinsic_reward(obs, actions, next_obs)
     )

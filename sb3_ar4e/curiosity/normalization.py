@@ -1,0 +1,112 @@
+"""Scaling of intrinsic rewards by a running estimate of their spread: of each reward, or of the discounted
+intrinsic return (the practice of RND and of Burda et al.'s large-scale curiosity study)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+#: ``None``: rewards as eq. 6 gives them; ``"reward"``: divided by the running std of r_i;
+#: ``"return"``: divided by the running std of the discounted intrinsic return.
+REWARD_NORMALIZATIONS: tuple[str | None, ...] = (None, "reward", "return")
+
+
+def normalization_mode(value: bool | str | None) -> str | None:
+    """The canonical normalisation mode (``True`` is ``"reward"``, ``False`` is ``None``).
+
+    :param value: ``None``/``False``, ``True``, ``"reward"`` or ``"return"``
+    :raises ValueError: naming the valid values
+    """
+    if value is True:
+        return "reward"
+    if value is False or value is None or (isinstance(value, str) and value.lower() == "none"):
+        return None
+    if isinstance(value, str) and value.lower() in REWARD_NORMALIZATIONS:
+        return value.lower()
+    raise ValueError(f"normalize_reward must be one of None, True, 'reward' or 'return', got {value!r}")
+
+
+class IntrinsicRewardNormalizer:
+    """Divides intrinsic rewards by a running standard deviation.
+
+    In ``"return"`` mode it keeps, per env, the discounted sum of the rewards it was given
+    (``R <- gamma * R + r``, reset where an episode ends), and divides by the running std of those
+    sums, so the intrinsic return has a scale of about 1 whatever eta and the features' magnitude are:
+    a reward that grows with the features (the runaway of an unnormalised phi) is scaled back down.
+    Rewards are not centred, so they stay non-negative.
+
+    The mean and variance average all samples until there are ``window`` of them, then weigh the last
+    ``window`` or so most (an exponential average): a module's errors shrink by orders of magnitude while it
+    learns, and a plain running average would keep dividing by the spread of its first, largest errors.
+
+    :param mode: ``"reward"`` or ``"return"`` (see :data:`REWARD_NORMALIZATIONS`)
+    :param gamma: discount of the return (the agent's, 0.99)
+    :param window: samples the statistics mostly reflect (None: all of them, equally)
+    :param epsilon: added to the variance before the square root
+    """
+
+    def __init__(self, mode: str, gamma: float = 0.99, window: int | None = 10_000, epsilon: float = 1e-8) -> None:
+        if mode not in ("reward", "return"):
+            raise ValueError(f"mode must be 'reward' or 'return', got {mode!r}")
+        if not 0.0 <= gamma <= 1.0:
+            raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
+        if window is not None and window < 1:
+            raise ValueError(f"window must be a positive number of samples or None, got {window}")
+        self.mode, self.gamma, self.window, self.epsilon = mode, gamma, window, epsilon
+        self.mean, self.var, self.count = 0.0, 1.0, 0
+        self.returns: np.ndarray | None = None
+
+    @property
+    def scale(self) -> float:
+        """The divisor the next rewards get: the running std (1 before any sample)."""
+        return float(np.sqrt(self.var + self.epsilon))
+
+    def update(self, samples: np.ndarray) -> None:
+        """Fold a batch into the mean and variance.
+
+        :param samples: the batch, any shape
+        """
+        samples = np.asarray(samples, dtype=np.float64).ravel()
+        if not len(samples):
+            return
+        weight = len(samples) / (self.count + len(samples))
+        if self.window is not None:
+            weight = max(weight, min(1.0, len(samples) / self.window))
+        delta = samples.mean() - self.mean
+        # the batch's variance plus the shift of the mean, weighted as in Chan et al.'s parallel update
+        self.var = (1 - weight) * self.var + weight * samples.var() + weight * (1 - weight) * delta**2
+        self.mean += weight * delta
+        self.count += len(samples)
+
+    def __call__(self, rewards: np.ndarray, dones: np.ndarray | None = None) -> np.ndarray:
+        """Update the statistics with one step's rewards and return them scaled.
+
+        :param rewards: one reward per env, shape (n_envs,)
+        :param dones: which envs' episodes ended with this step (their returns restart at the next step);
+            None for a batch that is not one step of a VecEnv: then nothing is updated in ``"return"`` mode
+        :return: float64 rewards divided by the running std
+        """
+        rewards = np.asarray(rewards, dtype=np.float64)
+        if self.mode == "reward":
+            self.update(rewards)
+        elif dones is not None:
+            if self.returns is None or self.returns.shape != rewards.shape:
+                self.returns = np.zeros_like(rewards)
+            self.returns = self.gamma * self.returns + rewards
+            self.update(self.returns)
+            self.returns[np.asarray(dones, dtype=bool)] = 0.0
+        return rewards / self.scale
+
+    def reset(self) -> None:
+        """Forget the per-env returns (the VecEnv was reset); the statistics stay."""
+        self.returns = None
+
+    def get_state(self) -> dict[str, Any]:
+        """:return: the running statistics (the per-env returns belong to episodes that a resume does not
+        continue)"""
+        return {"mean": self.mean, "var": self.var, "count": self.count}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """:param state: a dict from :meth:`get_state`"""
+        self.mean, self.var, self.count = float(state["mean"]), float(state["var"]), int(state["count"])

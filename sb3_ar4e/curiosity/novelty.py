@@ -1,0 +1,103 @@
+"""An episodic factor on intrinsic rewards: 1 / sqrt(visits of a state's coarse code within the episode).
+
+In the manner of RIDE (Raileanu & Rocktaeschel 2020), which divides its reward by the square root of a
+state's visit count in the current episode, so that going back and forth where the agent already stands
+(turning left and right in place: the failure the AR4E paper names in its section VI) stops paying.
+States are counted by a coarse code: a SimHash of the curiosity module's phi (Charikar 2002; Tang et al.
+2017), or a downsampled, quantised frame (Go-Explore's cells).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import cv2
+import numpy as np
+
+#: How a state is coded: ``"phi"`` (SimHash of the module's features) or ``"frame"`` (a coarse image).
+NOVELTY_CODES: tuple[str, ...] = ("phi", "frame")
+
+
+class EpisodicNovelty:
+    """Counts coarse state codes per env within the current episode and gives each transition the factor
+    ``1 / sqrt(n)``, n the visits of its next state's code so far (itself included, so a first visit gets 1).
+
+    :param code: ``"phi"``: the sign pattern of ``bits`` random projections of phi(s_t+1); ``"frame"``: the
+        frame downsampled to ``frame_size`` (INTER_AREA) and quantised to ``levels`` grey levels
+    :param bits: SimHash bits of the ``"phi"`` code (2**bits possible codes)
+    :param frame_size: (height, width) of the ``"frame"`` code
+    :param levels: grey levels of the ``"frame"`` code
+    :param seed: seed of the random projections
+    """
+
+    def __init__(
+        self,
+        code: str = "phi",
+        bits: int = 16,
+        frame_size: tuple[int, int] = (6, 6),
+        levels: int = 8,
+        seed: int = 0,
+    ) -> None:
+        if code not in NOVELTY_CODES:
+            raise ValueError(f"episodic novelty code must be one of {NOVELTY_CODES}, got {code!r}")
+        if not 1 <= bits <= 64:
+            raise ValueError(f"bits must lie in [1, 64], got {bits}")
+        if levels < 2 or 256 % levels:
+            raise ValueError(f"levels must divide 256 and be at least 2, got {levels}")
+        self.code, self.bits, self.frame_size, self.levels = code, bits, tuple(frame_size), levels
+        self.seed = seed
+        self._projection: np.ndarray | None = None
+        self._counts: list[Counter] = []
+
+    def reset(self) -> None:
+        """Forget every env's counts (the VecEnv was reset)."""
+        self._counts = []
+
+    def codes(self, features: np.ndarray | None, frames: np.ndarray) -> list[bytes]:
+        """The coarse code of each state.
+
+        :param features: phi of the states, shape (B, d) (needed for the ``"phi"`` code)
+        :param frames: the states' frames, shape (B, C, H, W) uint8 (for the ``"frame"`` code)
+        :return: one hashable code per state
+        """
+        if self.code == "phi":
+            if features is None:
+                raise ValueError("the 'phi' episodic code needs the module's features")
+            features = np.asarray(features, dtype=np.float32)
+            if self._projection is None or self._projection.shape[0] != features.shape[1]:
+                rng = np.random.default_rng(self.seed)
+                self._projection = rng.standard_normal((features.shape[1], self.bits)).astype(np.float32)
+            signs = features @ self._projection > 0
+            return [row.tobytes() for row in np.packbits(signs, axis=1)]
+        height, width = self.frame_size
+        codes = []
+        for frame in np.asarray(frames):
+            grey = frame.mean(axis=0) if frame.ndim == 3 else frame
+            small = cv2.resize(grey.astype(np.float32), (width, height), interpolation=cv2.INTER_AREA)
+            codes.append((small // (256 // self.levels)).astype(np.uint8).tobytes())
+        return codes
+
+    def factor(self, codes: list[bytes], done_rows: np.ndarray) -> np.ndarray:
+        """Count each env's next-state code and return 1 / sqrt(count); envs in ``done_rows`` then start a
+        new episode with no counts (their next state was their episode's last).
+
+        :param codes: the code of each env's s_t+1, one per env
+        :param done_rows: indices of the envs whose episode ended with this step
+        :return: float64 factors in (0, 1], shape (n_envs,)
+        """
+        if len(self._counts) != len(codes):
+            self._counts = [Counter() for _ in codes]
+        factors = np.empty(len(codes), dtype=np.float64)
+        for i, code in enumerate(codes):
+            self._counts[i][code] += 1
+            factors[i] = 1.0 / np.sqrt(self._counts[i][code])
+        for i in done_rows:
+            self._counts[int(i)].clear()
+        return factors
+
+    def distinct_codes(self) -> np.ndarray:
+        """Distinct codes each env has visited in its current episode (a diagnostic of how coarse the code is).
+
+        :return: shape (n_envs,)
+        """
+        return np.array([len(counts) for counts in self._counts], dtype=np.int64)

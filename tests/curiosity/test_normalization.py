@@ -1,0 +1,71 @@
+"""IntrinsicRewardNormalizer: the scale of rewards and of discounted returns, episode ends, adaptation, state."""
+
+import numpy as np
+import pytest
+
+from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, normalization_mode
+
+
+def test_modes_are_canonical_and_bad_ones_name_the_valid_values():
+    assert normalization_mode(True) == "reward" and normalization_mode(False) is None
+    assert normalization_mode("Return") == "return" and normalization_mode(None) is None
+    with pytest.raises(ValueError, match="'reward' or 'return'"):
+        normalization_mode("returns")
+
+
+def test_return_mode_scales_the_discounted_return_to_unit_spread_whatever_the_rewards_scale():
+    rng = np.random.default_rng(0)
+    for scale in (1e-4, 1.0, 300.0):
+        normalizer = IntrinsicRewardNormalizer("return", gamma=0.9, window=None)
+        returns, scaled_returns = np.zeros(4), []
+        for _ in range(3000):
+            scaled = normalizer(scale * rng.exponential(size=4), np.zeros(4, dtype=bool))
+            returns = 0.9 * returns + scaled
+            scaled_returns.append(returns.copy())
+        assert np.std(scaled_returns[500:]) == pytest.approx(1.0, rel=0.2)
+        assert (np.asarray(scaled_returns) >= 0).all()  # not centred: rewards stay non-negative
+
+
+def test_return_restarts_at_an_episode_end():
+    normalizer = IntrinsicRewardNormalizer("return", gamma=0.5)
+    normalizer(np.array([1.0, 1.0]), np.array([True, False]))
+    np.testing.assert_allclose(normalizer.returns, [0.0, 1.0])
+    normalizer(np.array([1.0, 1.0]), np.array([False, False]))
+    np.testing.assert_allclose(normalizer.returns, [1.0, 1.5])
+
+
+def test_a_batch_that_is_no_step_leaves_the_return_statistics_alone():
+    normalizer = IntrinsicRewardNormalizer("return")
+    normalizer(np.ones(3), np.zeros(3, dtype=bool))
+    before = normalizer.get_state()
+    np.testing.assert_allclose(normalizer(np.full(3, 2.0)), 2.0 / normalizer.scale)
+    assert normalizer.get_state() == before
+
+
+def test_the_window_follows_rewards_that_shrink_while_a_cumulative_average_does_not():
+    windowed = IntrinsicRewardNormalizer("reward", window=1000)
+    cumulative = IntrinsicRewardNormalizer("reward", window=None)
+    rng = np.random.default_rng(1)
+    for scale in (1.0, 0.01):
+        for _ in range(2000):
+            rewards = scale * rng.exponential(size=8)
+            last_windowed, last_cumulative = windowed(rewards), cumulative(rewards)
+    assert np.mean(last_windowed) == pytest.approx(1.0, rel=0.5)  # exponential(1) has std 1
+    assert np.mean(last_cumulative) < 0.1
+
+
+def test_state_round_trip():
+    normalizer = IntrinsicRewardNormalizer("reward")
+    normalizer(np.arange(5.0))
+    copy = IntrinsicRewardNormalizer("reward")
+    copy.set_state(normalizer.get_state())
+    np.testing.assert_allclose(copy(np.ones(2)), normalizer(np.ones(2)))
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(ValueError, match="mode"):
+        IntrinsicRewardNormalizer("std")
+    with pytest.raises(ValueError, match="gamma"):
+        IntrinsicRewardNormalizer("return", gamma=1.5)
+    with pytest.raises(ValueError, match="window"):
+        IntrinsicRewardNormalizer("return", window=0)

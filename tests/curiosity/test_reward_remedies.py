@@ -1,0 +1,79 @@
+"""The module-side remedies of the reward dynamics: unit-length features, return normalisation, diagnostics."""
+
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+
+from sb3_ar4e import AR4EModule, CuriosityModule, ICMModule
+
+OBS = spaces.Box(0, 255, (1, 42, 42), np.uint8)
+ACTIONS = spaces.Discrete(4)
+
+
+def transitions(n: int = 8, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    obs = rng.integers(0, 256, (n, *OBS.shape), dtype=np.uint8)
+    return obs, rng.integers(0, 4, n), rng.integers(0, 256, (n, *OBS.shape), dtype=np.uint8)
+
+
+@pytest.mark.parametrize("module_class", [AR4EModule, ICMModule])
+def test_normalized_features_have_unit_length_and_bound_the_reward(module_class):
+    module = module_class(OBS, ACTIONS, normalize_features=True, feature_reduction="sum", eta=1.0, reward_clip=None)
+    obs, actions, next_obs = transitions()
+    phi = module.features(module.encode_observations(obs))
+    th.testing.assert_close(phi.norm(dim=1), th.ones(len(obs)))
+    # Two unit vectors are at most 2 apart, so the squared distance (ICM halves it) is at most 4.
+    assert (module.intrinsic_reward(obs, actions, next_obs) <= 4.0 + 1e-5).all()
+    assert module.loss(obs, actions, next_obs)["feature_norm"] == pytest.approx(1.0, rel=1e-5)
+
+
+def test_without_normalization_the_feature_norm_follows_the_weights():
+    module = AR4EModule(OBS, ACTIONS, noop_action=3)
+    obs, actions, next_obs = transitions()
+    norm = module.loss(obs, actions, next_obs)["feature_norm"]
+    with th.no_grad():
+        module.forward_model.head[-1].weight.mul_(3.0)
+        module.forward_model.head[-1].bias.mul_(3.0)
+    assert module.loss(obs, actions, next_obs)["feature_norm"] == pytest.approx(9.0 * norm, rel=1e-4)
+
+
+@pytest.mark.parametrize("module_class", [AR4EModule, ICMModule])
+def test_relative_forward_error_is_the_error_over_the_feature_change(module_class):
+    module = module_class(OBS, ACTIONS)
+    obs, actions, next_obs = transitions()
+    parts = module.loss(obs, actions, next_obs)
+    with th.no_grad():
+        phi = module.features(module.encode_observations(obs))
+        next_phi = module.features(module.encode_observations(next_obs))
+        change = (next_phi - phi).pow(2).sum(dim=1).mean()
+    # the error summed over dims: ICM's forward loss is half the sum, AR4E's by default the mean over 256 dims
+    error = parts["forward_regression"] * (2.0 if module_class is ICMModule else 256.0)
+    assert parts["relative_forward_error"] == pytest.approx(float(error / change), rel=1e-4)
+
+
+def test_return_normalization_makes_eta_the_scale_of_the_normalised_reward_and_survives_save(tmp_path):
+    obs, actions, next_obs = transitions()
+    rewards = {}
+    for eta in (1.0, 10.0):
+        th.manual_seed(0)
+        module = AR4EModule(OBS, ACTIONS, noop_action=3, eta=eta, normalize_reward="return")
+        for _ in range(5):  # five VecEnv steps of 8 envs, none ending
+            step = module.reward_from_error(th.rand(8), dones=np.zeros(8, dtype=bool))
+        rewards[eta] = step
+        assert module.reward_normalizer.count == 40
+    np.testing.assert_allclose(rewards[10.0], 10.0 * rewards[1.0], rtol=1e-5)
+    module.save(tmp_path / "module.pt")
+    loaded = CuriosityModule.load(tmp_path / "module.pt")
+    assert (
+        loaded.normalize_reward == "return"
+        and loaded.reward_normalizer.get_state() == module.reward_normalizer.get_state()
+    )
+    np.testing.assert_allclose(
+        loaded.intrinsic_reward(obs, actions, next_obs), module.intrinsic_reward(obs, actions, next_obs), rtol=1e-6
+    )
+
+
+def test_bad_normalization_names_the_valid_values():
+    with pytest.raises(ValueError, match="'reward' or 'return'"):
+        AR4EModule(OBS, ACTIONS, normalize_reward="std")
