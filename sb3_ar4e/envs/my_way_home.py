@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
@@ -13,13 +14,16 @@ from gymnasium import spaces
 
 from sb3_ar4e.envs.settings import SPAWN_RANGES, normalize_setting
 from sb3_ar4e.envs.vizdoom_import import import_vizdoom
-from sb3_ar4e.envs.wad import SHIPPED_CFG_NAME, shipped_wad_path
+from sb3_ar4e.envs.wad import ARMOUR_POSITION, SHIPPED_CFG_NAME, shipped_wad_path
 from sb3_ar4e.envs.wad_cache import patched_wad_path
 
 # The paper's one-hot order; "NOOP" presses nothing.
 DEFAULT_ACTIONS: tuple[str, ...] = ("MOVE_FORWARD", "TURN_RIGHT", "TURN_LEFT", "NOOP")
 NOOP = "NOOP"
 EPISODE_TIMEOUT_TICS = 2100  # the scenario's episode_timeout, in tics after the 10 start tics
+# Within this many map units of the armour a step runs tic by tic, so the frame before the pickup is at hand:
+# 4 tics at the player's top speed (about 17 units a tic) plus the pickup reach (player 16 + item 20 radius).
+NEAR_GOAL_UNITS = 128.0
 DOOM_TICS_PER_SECOND = 35
 
 _ENGINE_ERROR_NAMES = (
@@ -45,7 +49,9 @@ class MyWayHomeEnv(gym.Env[np.ndarray, np.int64]):
     terminates at the armour (``info["success"]`` True) and is truncated after
     ``episode_timeout`` tics; the timeout is counted here instead of by the engine so that the last
     observation of a truncated episode is a real frame, which SB3 bootstraps from.
-    On termination the engine has no frame left, so the last frame before the armour is returned.
+    On termination the engine has no frame left, so near the armour a step runs one tic at a time and the
+    last observation is the frame of the last tic before the pickup: the action's effect shows in it, unless
+    the pickup came on the step's first tic (then the previous frame is all there is).
 
     ``info`` on every step and on reset: ``success`` (bool), ``position`` (x, y map units, from
     POSITION_X/Y), ``angle`` (degrees, from ANGLE) and ``tics`` (tics since the episode started).
@@ -132,6 +138,7 @@ class MyWayHomeEnv(gym.Env[np.ndarray, np.int64]):
         self._needs_reset = True
         self._frame_rgb: np.ndarray | None = None
         self._observation = np.zeros(self.observation_space.shape, dtype=np.uint8)
+        self._position = (math.inf, math.inf)
 
     def __repr__(self) -> str:
         return f"MyWayHomeEnv(setting={self.setting!r}, wad={self.wad_path.name!r})"
@@ -159,6 +166,7 @@ class MyWayHomeEnv(gym.Env[np.ndarray, np.int64]):
 
     def _info(self, success: bool) -> dict[str, Any]:
         x, y, angle = (self._game.get_game_variable(variable) for variable in self._variables)
+        self._position = (x, y)
         tics = self._game.get_episode_time() - self._game.get_episode_start_time()
         return {"success": success, "position": (float(x), float(y)), "angle": float(angle), "tics": int(tics)}
 
@@ -188,7 +196,7 @@ class MyWayHomeEnv(gym.Env[np.ndarray, np.int64]):
             raise RuntimeError(f"{self!r}: call reset() before step() (after creation or an episode end)")
         if not self.action_space.contains(action):
             raise ValueError(f"action must be an int in [0, {self.action_space.n}), got {action!r}")
-        reward = self._engine_call(self._game.make_action, self._button_states[int(action)], self.frame_skip)
+        reward = self._engine_call(self._act, self._button_states[int(action)])
         # The engine timeout is off, so a finished episode means the map exit at the armour.
         terminated = self._engine_call(self._game.is_episode_finished)
         success = terminated and not self._game.is_player_dead()
@@ -197,6 +205,18 @@ class MyWayHomeEnv(gym.Env[np.ndarray, np.int64]):
         truncated = not terminated and info["tics"] >= self.episode_timeout
         self._needs_reset = terminated or truncated
         return self._observation.copy(), float(reward), terminated, truncated, info
+
+    def _act(self, buttons: list[int]) -> float:
+        """Hold the buttons for ``frame_skip`` tics; near the armour tic by tic, reading each tic's frame."""
+        if math.dist(self._position, ARMOUR_POSITION) > NEAR_GOAL_UNITS:
+            return self._game.make_action(buttons, self.frame_skip)
+        reward = 0.0
+        for _ in range(self.frame_skip):
+            reward += self._game.make_action(buttons, 1)
+            if self._game.is_episode_finished():
+                break
+            self._read_frame()
+        return reward
 
     def render(self) -> np.ndarray | None:
         """The last colour frame, ``(height, width, 3)`` uint8, if ``render_mode="rgb_array"``."""

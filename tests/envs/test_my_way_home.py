@@ -98,15 +98,18 @@ def test_scripted_run_reaches_the_armour(make_env: Callable, tmp_path) -> None:
     spots = read_map_geometry().spawn_spots
     nearest = min(spots, key=lambda tid: math.dist(spots[tid], ARMOUR_POSITION))
     env = make_env("dense", wad_path=patched_wad_path(nearest, 1, cache_dir=tmp_path))
-    _, info = env.reset(seed=0)
+    observation, info = env.reset(seed=0)
     assert math.dist(info["position"], spots[nearest]) < SPAWN_TOLERANCE
-    rewards = []
+    rewards, frames = [], [observation]
     for _ in range(200):
-        _, reward, terminated, truncated, info = env.step(_steer_to(ARMOUR_POSITION, info))
+        frame, reward, terminated, truncated, info = env.step(_steer_to(ARMOUR_POSITION, info))
         rewards.append(reward)
+        frames.append(frame)
         if terminated or truncated:
             break
     assert terminated and not truncated
+    # The last frame shows the final step's move (the tic before the pickup), not the step's first frame again.
+    assert not np.array_equal(frames[-1], frames[-2])
     assert info["success"] is True
     # +1 plus the living reward of the tics run before the map exit ended the repeat (1 to 4).
     assert 1.0 - 0.0001 * 4 - 1e-9 <= rewards[-1] <= 1.0 - 0.0001 + 1e-9
