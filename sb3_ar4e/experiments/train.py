@@ -33,6 +33,7 @@ from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.progress import make_progress_callback
 from sb3_ar4e.experiments.reporting import ReportCallback, ReportFn
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config, write_run_config
+from sb3_ar4e.experiments.summary import write_summary
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 
@@ -134,7 +135,8 @@ def train(
     verbose: int = 0,
 ) -> Path:
     """Train one run and write its directory: ``config.json``, ``episodes.csv``, ``positions.csv``,
-    ``tensorboard/`` and ``checkpoints/`` (every ``config.checkpoint_freq`` steps, at the end, on Ctrl-C).
+    ``tensorboard/``, ``checkpoints/`` (every ``config.checkpoint_freq`` steps, at the end, on Ctrl-C) and, when
+    it stops, ``summary.json`` (success, map cells and the curiosity diagnostics per 100k steps).
 
     Method ``none`` trains the agent on the Monitor-wrapped envs; ``ar4e`` and ``icm`` wrap them in an
     :class:`~sb3_ar4e.AR4ERewardWrapper` (Monitor inside, so logged returns are extrinsic) and train the
@@ -210,7 +212,17 @@ def train(
         if episode_log is not None:
             episode_log.close()
         _close_quietly(env)
+        if episode_log is not None:
+            _summarise_quietly(paths.root)
     return paths.root
+
+
+def _summarise_quietly(run_dir: Path) -> None:
+    """Write the run's summary.json; a failure warns instead of hiding the run's own outcome."""
+    try:
+        write_summary(run_dir)
+    except Exception as error:
+        warnings.warn(f"writing {run_dir}/summary.json failed: {error}", RuntimeWarning, stacklevel=2)
 
 
 def _close_quietly(env: object) -> None:

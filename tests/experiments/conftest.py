@@ -33,7 +33,7 @@ def run_cli(capture, *argv: str) -> tuple[int, str, str]:
 
 
 def tiny_config(logdir: Path, **changes) -> TrainConfig:
-    """Two envs, 30-step episodes, 120 steps, a checkpoint every 40 steps, on the CPU.
+    """Two envs, 30-step episodes, 120 steps, a checkpoint every 40 steps, TensorBoard every rollout, on the CPU.
 
     :param logdir: parent of the run directory
     :param changes: fields to change
@@ -44,6 +44,7 @@ def tiny_config(logdir: Path, **changes) -> TrainConfig:
         checkpoint_freq=40,
         keep_checkpoints=10,
         position_interval=1,
+        log_interval=1,
         device="cpu",
         env_kwargs=SHORT_EPISODES,
         logdir=str(logdir),

@@ -1,0 +1,38 @@
+"""summary.json: what train() writes at the end of a run, per window of env steps."""
+
+import json
+
+import pytest
+
+from sb3_ar4e.experiments.episodes import read_episodes
+from sb3_ar4e.experiments.summary import window_rows, write_summary
+
+
+def test_a_finished_run_has_a_summary_with_the_curiosity_diagnostics(trained_run):
+    summary = json.loads((trained_run / "summary.json").read_text())
+    episodes = read_episodes(trained_run / "episodes.csv")
+    assert summary["episodes"] == len(episodes["step"]) > 0
+    assert summary["success_all"] == pytest.approx(episodes["success"].mean())
+    (window,) = summary["windows"]  # 120 steps fit one 100k window
+    assert window["until_step"] == 100_000 and window["episodes"] == summary["episodes"]
+    for tag in ("curiosity/feature_norm", "curiosity/relative_forward_error", "rollout/action_share/TURN_LEFT"):
+        assert window[tag] is not None and window[tag] >= 0
+    assert window["curiosity/intrinsic_reward_by_action/MOVE_FORWARD"] > 0
+    assert window["cells_per_episode"] >= 1
+
+
+def test_windows_split_episodes_by_the_step_they_ended(trained_run):
+    rows = window_rows(trained_run, window=40)
+    steps = read_episodes(trained_run / "episodes.csv")["step"]
+    assert [row["until_step"] for row in rows] == [40, 80, 120]
+    assert [row["episodes"] for row in rows] == [
+        sum((s > end - 40) & (s <= end) for s in steps) for end in (40, 80, 120)
+    ]
+    with pytest.raises(ValueError, match="window"):
+        window_rows(trained_run, window=0)
+
+
+def test_write_summary_rewrites_the_file(trained_run):
+    path = write_summary(trained_run, window=60)
+    assert json.loads(path.read_text())["window_steps"] == 60
+    write_summary(trained_run)
