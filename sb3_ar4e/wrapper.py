@@ -23,7 +23,9 @@ class AR4ERewardWrapper(VecEnvWrapper):
     ``intrinsic_reward``; at an episode end also ``intrinsic_return``, the episode's sum of r_i.
 
     Wrap a VecMonitor (or Monitor-wrapped envs) *inside* this wrapper to log episode returns of extrinsic
-    reward only; a VecMonitor outside logs the total.
+    reward only; a VecMonitor outside logs the total. To stop SB3 bootstrapping timeouts (which, with a positive
+    r_i at every step, makes not ending worth more than the goal), wrap it in
+    :class:`~sb3_ar4e.VecTimeoutAsTerminal`.
 
     :param venv: a VecEnv with image observations and ``Discrete`` actions
     :param module: the curiosity module; default an :class:`~sb3_ar4e.AR4EModule` built from the env's
@@ -36,9 +38,6 @@ class AR4ERewardWrapper(VecEnvWrapper):
         (default, the paper's reward)
     :param total_reward_clip: clip r_e + r_i to [-c, c], as the ICM reference clips its total reward to
         [-1, 1]; None (default) does not clip
-    :param truncation_as_terminal: drop ``TimeLimit.truncated`` from the infos, so SB3 does not bootstrap a
-        timeout with the value of its last frame (the ICM reference treats a timeout as terminal; with a
-        positive r_i every step, bootstrapping makes going on worth more than reaching the goal)
     """
 
     def __init__(
@@ -50,7 +49,6 @@ class AR4ERewardWrapper(VecEnvWrapper):
         max_recorded_steps: int = 10_000,
         episodic_novelty: str | EpisodicNovelty | None = None,
         total_reward_clip: float | None = None,
-        truncation_as_terminal: bool = False,
     ) -> None:
         if not isinstance(venv, VecEnv):
             raise TypeError(
@@ -76,7 +74,6 @@ class AR4ERewardWrapper(VecEnvWrapper):
         self.episodic_novelty = episodic_novelty
         self.reward_stream = IntrinsicRewardStream(module, episodic_novelty)
         self.total_reward_clip = total_reward_clip
-        self.truncation_as_terminal = truncation_as_terminal
         self.intrinsic_only = intrinsic_only
         self.record_transitions = record_transitions
         self.recorder = TransitionRecorder(max_recorded_steps)
@@ -132,8 +129,6 @@ class AR4ERewardWrapper(VecEnvWrapper):
             if dones[i]:
                 info["intrinsic_return"] = float(self._episode_intrinsic[i])
                 self._episode_intrinsic[i] = 0.0
-                if self.truncation_as_terminal:
-                    info.pop("TimeLimit.truncated", None)
         rewards = intrinsic if self.intrinsic_only else extrinsic + intrinsic
         if self.total_reward_clip is not None:
             rewards = np.clip(rewards, -self.total_reward_clip, self.total_reward_clip)

@@ -5,7 +5,7 @@ import pytest
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize, VecTransposeImage
 
-from sb3_ar4e import AR4EModule, AR4ERewardWrapper, ICMModule
+from sb3_ar4e import AR4EModule, AR4ERewardWrapper, ICMModule, VecTimeoutAsTerminal
 
 
 def run(env, n_steps: int, seed: int = 0):
@@ -140,14 +140,13 @@ def test_a_plain_gym_env_gets_an_error_that_asks_for_a_vecenv(scripted_venv):
         AR4ERewardWrapper(scripted_venv.envs[0])
 
 
-def test_truncation_as_terminal_drops_the_timeout_flag_so_sb3_does_not_bootstrap(make_venv):
+def test_timeouts_as_terminal_drop_the_flag_so_sb3_does_not_bootstrap(make_venv):
     venv = make_venv()
     venv.envs[0].step = lambda action, env=venv.envs[0]: (*type(env).step(env, action)[:2], False, True, {})
-    for as_terminal in (False, True):
-        env = AR4ERewardWrapper(venv, truncation_as_terminal=as_terminal)
+    for env in (AR4ERewardWrapper(venv), VecTimeoutAsTerminal(AR4ERewardWrapper(venv))):
         env.reset()
         *_, dones, infos = env.step(np.zeros(2, dtype=np.int64))
-        assert dones[0] and ("TimeLimit.truncated" in infos[0]) is not as_terminal
+        assert dones[0] and ("TimeLimit.truncated" in infos[0]) is not isinstance(env, VecTimeoutAsTerminal)
         assert "terminal_observation" in infos[0]
 
 

@@ -15,6 +15,8 @@ from sb3_ar4e.envs import make_my_way_home_vec_env
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.networks import UniverseHeadExtractor
 from sb3_ar4e.recurrent_a2c import RecurrentA2C
+from sb3_ar4e.timeouts import VecTimeoutAsTerminal
+from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 #: algorithm name -> (class, policy name)
 ALGORITHM_CLASSES: dict[str, tuple[type[BaseAlgorithm], str]] = {
@@ -68,6 +70,10 @@ def make_curiosity_module(config: TrainConfig, venv: VecEnv) -> CuriosityModule 
         "beta": config.beta,
         "learning_rate": config.curiosity_learning_rate,
         "device": config.device,
+        "normalize_features": config.normalize_features,
+        "normalize_reward": config.normalize_reward,
+        "reward_gamma": config.gamma,
+        **({"feature_reduction": config.feature_reduction} if config.feature_reduction else {}),
         **config.curiosity_kwargs,
     }
     if config.method == "icm":
@@ -82,6 +88,27 @@ def make_curiosity_module(config: TrainConfig, venv: VecEnv) -> CuriosityModule 
         losses=config.losses,
         **common,
     )
+
+
+def make_training_env(config: TrainConfig, venv: VecEnv, module: CuriosityModule | None) -> VecEnv:
+    """The env the agent trains on: the curiosity wrapper around the Monitor-wrapped envs (when there is a
+    module), then the timeout handling.
+
+    :param config: the run's config
+    :param venv: the run's MyWayHome VecEnv
+    :param module: the run's curiosity module, or None
+    """
+    env = venv
+    if module is not None:
+        env = AR4ERewardWrapper(
+            venv,
+            module,
+            intrinsic_only=config.intrinsic_only,
+            episodic_novelty=config.episodic_novelty,
+            total_reward_clip=config.total_reward_clip,
+            **config.wrapper_kwargs,
+        )
+    return VecTimeoutAsTerminal(env) if config.timeout_as_terminal else env
 
 
 def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
@@ -106,6 +133,8 @@ def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
         policy_kwargs["lstm_hidden_size"] = config.lstm_hidden_size
     if config.algo in ("a2c", "ppo", "recurrent_ppo"):
         policy_kwargs["optimizer_class"] = th.optim.Adam
+    if config.adam_eps is not None:
+        policy_kwargs["optimizer_kwargs"] = {"eps": config.adam_eps}
     if config.algo == "a2c":
         kwargs["use_rms_prop"] = False  # the paper's Adam, not SB3's RMSprop default
     if config.algo in ("ppo", "recurrent_ppo"):

@@ -15,7 +15,15 @@ from typing import Any
 import sb3_ar4e
 from sb3_ar4e.curiosity import LOSS_ROWS
 from sb3_ar4e.envs import SETTINGS
-from sb3_ar4e.experiments.config import ALGORITHMS, METHODS, ConfigMismatchError, TrainConfig, canonical_loss_row
+from sb3_ar4e.experiments.config import (
+    ALGORITHMS,
+    METHODS,
+    PRESETS,
+    ConfigMismatchError,
+    TrainConfig,
+    canonical_loss_row,
+    preset_values,
+)
 from sb3_ar4e.experiments.evaluate import evaluate_run
 from sb3_ar4e.experiments.plotting import PLOT_KINDS, plot_runs
 from sb3_ar4e.experiments.progress import PROGRESS_MODES
@@ -110,6 +118,12 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="STEPS",
         help=f"env steps between checkpoints {_default('checkpoint_freq')}",
     )
+    what.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help="start from a named set of values: paper = the paper's exact setup (see README); --set and the "
+        "options above still apply on top",
+    )
     how.add_argument(
         "--set",
         type=_assignment,
@@ -129,6 +143,8 @@ def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
     given = {name: value for name, value in vars(args).items() if name in fields and value is not None}
     given.update(dict(args.set))
+    if getattr(args, "preset", None):
+        given = {**preset_values(args.preset, given.get("method", DEFAULTS.method)), **given}
     return given
 
 

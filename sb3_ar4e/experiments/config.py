@@ -80,8 +80,21 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "curiosity_batch_size",
         "curiosity_kwargs",
         "wrapper_kwargs",
+        "normalize_features",
+        "feature_reduction",
+        "normalize_reward",
+        "episodic_novelty",
+        "total_reward_clip",
     }
 )
+
+
+#: Fields with a closed set of values (None: the paper's behaviour).
+CHOICES: dict[str, tuple[Any, ...]] = {
+    "feature_reduction": (None, "sum", "mean"),
+    "normalize_reward": (None, "reward", "return"),
+    "episodic_novelty": (None, "phi", "frame"),
+}
 
 
 def _short(value: Any) -> str:
@@ -135,6 +148,17 @@ class TrainConfig:
         stayed at chance and AR4E's r_i below 4e-3 per step (measured, docs/results.md)
     :param curiosity_epochs: passes of the module over each rollout
     :param curiosity_batch_size: transitions per module update; None: the whole rollout in one step
+    :param normalize_features: L2-normalise phi and the prediction in the module's losses and reward (paper:
+        no; its V.E names it as the remedy for rewards that measure the features' size)
+    :param feature_reduction: ``"sum"`` or ``"mean"`` of the squared feature error; None: the module's default
+        (AR4E mean, ICM sum)
+    :param normalize_reward: None (paper), ``"reward"`` or ``"return"``: divide the error by the running std of
+        r_i or of the discounted intrinsic return; eta then scales the normalised reward
+    :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"``: multiply r_i by 1 / sqrt(visits of
+        s_t+1's coarse code in the episode) (RIDE's episodic count)
+    :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
+    :param timeout_as_terminal: do not bootstrap the value at a timeout (the ICM reference's A3C); False
+        bootstraps it as SB3 does
     :param curiosity_kwargs: further keyword arguments of the module class (e.g. ``reward_clip``)
     :param wrapper_kwargs: further keyword arguments of :class:`~sb3_ar4e.AR4ERewardWrapper` (e.g.
         ``episodic_novelty``, ``total_reward_clip``, ``truncation_as_terminal``)
@@ -145,6 +169,7 @@ class TrainConfig:
     :param ent_coef: entropy coefficient (A3C: 0.01)
     :param vf_coef: value loss coefficient (A3C: 0.5)
     :param max_grad_norm: gradient norm clip (A3C: 40)
+    :param adam_eps: epsilon of the policy's Adam; None: SB3's 1e-5
     :param lstm_hidden_size: LSTM units of the recurrent policies (paper: 256)
     :param algo_kwargs: further keyword arguments of the algorithm class (e.g. PPO's ``n_epochs``)
     :param env_kwargs: keyword arguments of ``MyWayHomeEnv`` (defaults: action repeat 4, 2100-tic episodes)
@@ -174,6 +199,12 @@ class TrainConfig:
     curiosity_learning_rate: float = 1e-3
     curiosity_epochs: int = 1
     curiosity_batch_size: int | None = None
+    normalize_features: bool = False
+    feature_reduction: str | None = None
+    normalize_reward: str | None = None
+    episodic_novelty: str | None = None
+    total_reward_clip: float | None = None
+    timeout_as_terminal: bool = False
     curiosity_kwargs: dict[str, Any] = field(default_factory=dict)
     wrapper_kwargs: dict[str, Any] = field(default_factory=dict)
     learning_rate: float = 1e-4
@@ -183,6 +214,7 @@ class TrainConfig:
     ent_coef: float = 0.01
     vf_coef: float = 0.5
     max_grad_norm: float = 40.0
+    adam_eps: float | None = None
     lstm_hidden_size: int = 256
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -205,8 +237,13 @@ class TrainConfig:
             raise ValueError("intrinsic_only needs a curiosity method ('ar4e' or 'icm'): method 'none' has no r_i")
         if self.method == "none" and (self.eta is not None or self.beta is not None):
             raise ValueError("eta and beta set the curiosity module; method 'none' has none")
-        if self.method == "none" and (self.curiosity_kwargs or self.wrapper_kwargs):
-            raise ValueError("curiosity_kwargs and wrapper_kwargs set the curiosity module; method 'none' has none")
+        if self.method == "none":
+            curious = [name for name in sorted(CURIOSITY_FIELDS) if getattr(self, name) != _FIELD_DEFAULTS[name]]
+            if curious:
+                raise ValueError(f"{', '.join(curious)} set the curiosity module; method 'none' has none")
+        for name, valid in CHOICES.items():
+            if getattr(self, name) not in valid:
+                raise ValueError(f"{name} must be one of {', '.join(map(repr, valid))}, got {getattr(self, name)!r}")
         positive = ("n_envs", "n_steps", "checkpoint_freq", "keep_checkpoints", "position_interval", "stats_window")
         for name in (*positive, "log_interval", "torch_threads", "curiosity_epochs"):
             if int(getattr(self, name)) < 1:
@@ -332,6 +369,45 @@ class TrainConfig:
         differences = self.resolved().differences(requested.resolved(), ignore=RESUMABLE_FIELDS)
         if differences:
             raise ConfigMismatchError(differences, run_dir)
+
+
+_FIELD_DEFAULTS: dict[str, Any] = {
+    f.name: f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+    for f in dataclasses.fields(TrainConfig)
+}
+
+
+#: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
+#: module learning rate, eq. 6 as printed, SB3's bootstrapped timeouts), where the defaults are what measured
+#: best on this project's machine (docs/results.md).
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "curiosity_learning_rate": 1e-4,
+        "normalize_features": False,
+        "feature_reduction": None,
+        "normalize_reward": None,
+        "episodic_novelty": None,
+        "total_reward_clip": None,
+        "timeout_as_terminal": False,
+        "adam_eps": None,
+        "learning_rate": 1e-4,
+    },
+}
+
+
+def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
+    """The fields a preset sets, for a run of ``method`` (a run without curiosity takes no module field).
+
+    :param name: one of :data:`PRESETS`
+    :param method: the run's method
+    :raises ValueError: naming the presets
+    """
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; valid: {', '.join(PRESETS)}")
+    values = dict(PRESETS[name])
+    if _choice(method, METHODS, "method") == "none":
+        values = {key: value for key, value in values.items() if key not in CURIOSITY_FIELDS}
+    return values
 
 
 def distinguishing_labels(configs: Sequence[TrainConfig]) -> list[str]:

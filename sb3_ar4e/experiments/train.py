@@ -16,7 +16,7 @@ from stable_baselines3.common.logger import configure
 
 from sb3_ar4e.callback import AR4ECallback
 from sb3_ar4e.curiosity import CuriosityModule
-from sb3_ar4e.experiments.builders import make_curiosity_module, make_env, make_model
+from sb3_ar4e.experiments.builders import make_curiosity_module, make_env, make_model, make_training_env
 from sb3_ar4e.experiments.checkpoints import (
     MODEL_FILE,
     MODULE_FILE,
@@ -34,7 +34,6 @@ from sb3_ar4e.experiments.progress import make_progress_callback
 from sb3_ar4e.experiments.reporting import ReportCallback, ReportFn
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config, write_run_config
 from sb3_ar4e.experiments.summary import write_summary
-from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 
 def default_run_dir(config: TrainConfig) -> Path:
@@ -167,8 +166,7 @@ def train(
     episode_log: EpisodeLogCallback | None = None
     try:
         module = make_curiosity_module(config, venv)
-        if module is not None:
-            env = AR4ERewardWrapper(venv, module, intrinsic_only=config.intrinsic_only, **config.wrapper_kwargs)
+        env = make_training_env(config, venv, module)
         if start is not None:
             model, state = load_checkpoint(start, config, env, module)
             env.seed(env_seed)  # SB3's load re-seeds the envs with the run's seed

@@ -66,3 +66,13 @@ def test_train_evaluate_plot(capsys, tmp_path):
     status, out, _ = run_cli(capsys, "plot", str(run_dir), "--out", str(tmp_path / "plots"))
     assert status == 0
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["curves.png", "map-icm-sparse-s0.png"]
+
+
+def test_preset_paper_sets_the_papers_values_under_the_options_given(tmp_path):
+    from sb3_ar4e.experiments.cli import build_parser, config_overrides
+
+    args = build_parser().parse_args(["train", "--preset", "paper", "--set", "learning_rate=7e-4"])
+    overrides = config_overrides(args)
+    assert overrides["curiosity_learning_rate"] == 1e-4 and overrides["learning_rate"] == 7e-4
+    args = build_parser().parse_args(["train", "--preset", "paper", "--method", "none"])
+    assert "curiosity_learning_rate" not in config_overrides(args)

@@ -98,3 +98,25 @@ def test_distinguishing_labels_name_only_what_differs_among_the_runs():
     configs.append(TrainConfig(method="none", **shared))
     assert distinguishing_labels(configs) == ["AR4E", "AR4E (eta=1)", "A2C (no curiosity)"]
     assert distinguishing_labels(configs[:1]) == ["AR4E"]  # alone, nothing distinguishes it
+
+
+def test_the_paper_preset_restores_the_papers_values_and_leaves_a_run_without_curiosity_alone():
+    from sb3_ar4e.experiments.config import PRESETS, preset_values
+
+    paper = TrainConfig(**preset_values("paper"))
+    assert paper.curiosity_learning_rate == 1e-4 and paper.learning_rate == 1e-4
+    assert not paper.normalize_features and paper.normalize_reward is None and paper.episodic_novelty is None
+    assert not paper.timeout_as_terminal and paper.total_reward_clip is None
+    none = TrainConfig(method="none", **preset_values("paper", "none"))  # no module field for method none
+    assert none.learning_rate == 1e-4
+    assert set(PRESETS["paper"]) >= set(preset_values("paper", "none"))
+    with pytest.raises(ValueError, match="valid: paper"):
+        preset_values("fast")
+
+
+def test_remedy_fields_are_checked_and_refused_without_curiosity():
+    with pytest.raises(ValueError, match="episodic_novelty must be one of"):
+        TrainConfig(episodic_novelty="pixels")
+    with pytest.raises(ValueError, match="normalize_features set the curiosity module"):
+        TrainConfig(method="none", normalize_features=True)
+    assert TrainConfig(method="none", timeout_as_terminal=True).timeout_as_terminal  # the agent's, not the module's
