@@ -10,6 +10,8 @@ from sb3_ar4e.networks import (
     UniverseHeadExtractor,
 )
 from sb3_ar4e.recurrent_a2c import RecurrentA2C
+from sb3_ar4e.shared_features import AR4EFeaturesExtractor, ar4e_policy_kwargs, share_forward_model
+from sb3_ar4e.timeouts import VecTimeoutAsTerminal
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 __version__ = "0.1.0"
@@ -19,6 +21,7 @@ envs.register_envs()
 __all__ = [
     "envs",
     "AR4ECallback",
+    "AR4EFeaturesExtractor",
     "AR4EModule",
     "AR4ERewardWrapper",
     "CuriosityModule",
@@ -29,4 +32,7 @@ __all__ = [
     "StateTransitionNetwork",
     "UniverseHead",
     "UniverseHeadExtractor",
+    "VecTimeoutAsTerminal",
+    "ar4e_policy_kwargs",
+    "share_forward_model",
 ]

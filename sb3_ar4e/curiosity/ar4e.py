@@ -135,6 +135,28 @@ class AR4EModule(CuriosityModule):
         no_action = self.arm_responses()[self.noop_code]
         return trunk, self.unit_features(self.forward_model.predict(trunk, no_action.expand(len(images), -1, -1, -1)))
 
+    def replace_forward_model(self, forward_model: StateTransitionNetwork) -> None:
+        """Use another network as f from now on (e.g. a policy's, to share its weights; see
+        :func:`~sb3_ar4e.shared_features.share_forward_model`). Its weights are used as they are: copy this
+        module's into it first to keep them. Adam is rebuilt over the new parameters with its moments and
+        hyperparameters carried over; cached encodings expire.
+
+        :param forward_model: a network of the same shapes as :attr:`forward_model`, on this module's device
+        """
+        current = {name: tuple(t.shape) for name, t in self.forward_model.state_dict().items()}
+        offered = {name: tuple(t.shape) for name, t in forward_model.state_dict().items()}
+        if offered != current:
+            raise ValueError(f"The new forward model's parameter shapes {offered} differ from this module's {current}")
+        devices = {p.device for p in forward_model.parameters()} | {p.device for p in self.inverse_model.parameters()}
+        if len(devices) > 1:
+            raise ValueError(f"The new forward model must be on the module's device; the parameters are on {devices}")
+        state = self.optimizer.state_dict()
+        # The same attribute name keeps the parameter order that Adam's saved state is indexed by.
+        self.forward_model = forward_model
+        self.optimizer = th.optim.Adam(self.parameters(), lr=self.learning_rate)
+        self.optimizer.load_state_dict(state)
+        self.bump_weights_version()
+
     def arm_responses(self) -> th.Tensor:
         """The ARM's response to every action code; without gradients it is kept until the weights change,
         since per-step rewards would otherwise convolve the same planes twice a step.

@@ -86,10 +86,12 @@ class CuriosityModule(nn.Module, ABC):
         self.n_updates = 0
         self._weights_version = 0
         # Loading weights by hand must expire cached encodings too.
-        self.register_load_state_dict_post_hook(lambda module, keys: module._bump_weights_version())
+        self.register_load_state_dict_post_hook(lambda module, keys: module.bump_weights_version())
         self.optimizer: th.optim.Optimizer
 
-    def _bump_weights_version(self) -> None:
+    def bump_weights_version(self) -> None:
+        """Expire cached encodings. Training steps and state loads call it; call it too after changing the
+        weights any other way (e.g. a policy optimizer stepping weights shared with this module)."""
         self._weights_version += 1
 
     def _setup_optimizer(self) -> None:
