@@ -15,6 +15,7 @@ from sb3_ar4e.envs import make_my_way_home_vec_env
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.networks import UniverseHeadExtractor
 from sb3_ar4e.recurrent_a2c import RecurrentA2C
+from sb3_ar4e.shared_features import ar4e_policy_kwargs, share_forward_model
 from sb3_ar4e.timeouts import VecTimeoutAsTerminal
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
@@ -144,11 +145,19 @@ def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
     return kwargs
 
 
-def make_model(config: TrainConfig, env: VecEnv) -> BaseAlgorithm:
-    """A new agent of the run's algorithm on ``env``.
+def make_model(config: TrainConfig, env: VecEnv, module: CuriosityModule | None = None) -> BaseAlgorithm:
+    """A new agent of the run's algorithm on ``env``; with ``config.share_features`` its features are the
+    module's phi, and the module trains the policy's forward model from then on.
 
     :param config: the run's config
     :param env: the training env, curiosity wrapper included
+    :param module: the run's curiosity module (needed with ``share_features``)
     """
     algo_class, policy = ALGORITHM_CLASSES[config.algo]
-    return algo_class(policy, env, **algorithm_kwargs(config))
+    kwargs = algorithm_kwargs(config)
+    if not config.share_features:
+        return algo_class(policy, env, **kwargs)
+    if module is None:
+        raise ValueError("share_features needs the run's AR4E module")
+    kwargs["policy_kwargs"] = {**kwargs["policy_kwargs"], **ar4e_policy_kwargs(module)}
+    return share_forward_model(algo_class(policy, env, **kwargs), module)

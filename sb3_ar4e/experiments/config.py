@@ -85,6 +85,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "normalize_reward",
         "episodic_novelty",
         "total_reward_clip",
+        "share_features",
     }
 )
 
@@ -157,6 +158,9 @@ class TrainConfig:
     :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"``: multiply r_i by 1 / sqrt(visits of
         s_t+1's coarse code in the episode) (RIDE's episodic count)
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
+    :param share_features: the paper's agent (V.A): the policy reads phi(s_t) = f(s_t, no action) from AR4E's
+        forward model, and the policy gradient trains it along with the module's losses; False gives the policy a
+        universe-head CNN of its own, as ICM's reference does
     :param timeout_as_terminal: do not bootstrap the value at a timeout (the ICM reference's A3C); False
         bootstraps it as SB3 does
     :param curiosity_kwargs: further keyword arguments of the module class (e.g. ``reward_clip``)
@@ -204,6 +208,7 @@ class TrainConfig:
     normalize_reward: str | None = None
     episodic_novelty: str | None = None
     total_reward_clip: float | None = None
+    share_features: bool = False
     timeout_as_terminal: bool = False
     curiosity_kwargs: dict[str, Any] = field(default_factory=dict)
     wrapper_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -231,6 +236,8 @@ class TrainConfig:
         self.algo = _choice(self.algo, ALGORITHMS, "algorithm")
         self.setting = normalize_setting(self.setting)
         self.losses = canonical_loss_row(self.losses)
+        if self.share_features and self.method != "ar4e":
+            raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
         if self.method != "ar4e" and self.losses != DEFAULT_LOSSES:
             raise ValueError(f"losses={self.losses!r} picks a Table III row of AR4E; it needs method='ar4e'")
         if self.method == "none" and self.intrinsic_only:
@@ -391,6 +398,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "timeout_as_terminal": False,
         "adam_eps": None,
         "learning_rate": 1e-4,
+        "share_features": True,
     },
 }
 

@@ -34,6 +34,7 @@ from sb3_ar4e.experiments.progress import make_progress_callback
 from sb3_ar4e.experiments.reporting import ReportCallback, ReportFn
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config, write_run_config
 from sb3_ar4e.experiments.summary import write_summary
+from sb3_ar4e.shared_features import share_forward_model
 
 
 def default_run_dir(config: TrainConfig) -> Path:
@@ -169,13 +170,15 @@ def train(
         env = make_training_env(config, venv, module)
         if start is not None:
             model, state = load_checkpoint(start, config, env, module)
+            if config.share_features:  # the loaded policy holds its own copy of the forward model
+                share_forward_model(model, module)
             env.seed(env_seed)  # SB3's load re-seeds the envs with the run's seed
             # the steps after the checkpoint are replayed: their logs and checkpoints go
             EpisodeLogCallback.truncate(paths.episodes, state.episodes_bytes)
             EpisodeLogCallback.truncate(paths.positions, state.positions_bytes)
             discard_checkpoints_after(paths.root, state.num_timesteps)
         else:
-            model = make_model(config, env)
+            model = make_model(config, env, module)
             if config.init_from:
                 initialise_from(model, module, config)
         write_run_config(paths.root, config)  # only once everything was built: a failed start leaves no run

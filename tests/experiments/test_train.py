@@ -259,3 +259,37 @@ def test_tensorboard_logs_the_share_of_each_action(tmp_path):
     names = ("MOVE_FORWARD", "TURN_RIGHT", "TURN_LEFT", "NOOP")
     shares = [accumulator.Scalars(f"rollout/action_share/{name}")[-1].value for name in names]
     assert sum(shares) == pytest.approx(1.0) and all(0 < share < 1 for share in shares)  # a fresh policy mixes
+
+
+class CaptureSharing(BaseCallback):
+    """Whether the module trains the policy's own forward model when training starts."""
+
+    def _on_training_start(self) -> None:
+        module = find_reward_wrapper(self.model.get_env()).module
+        self.shared = module.forward_model is self.model.policy.features_extractor.forward_model
+
+    def _on_step(self) -> bool:
+        return True
+
+
+def test_share_features_trains_one_forward_model_and_keeps_sharing_after_a_resume(tmp_path):
+    config = tiny_config(tmp_path, total_timesteps=80, share_features=True, normalize_features=True)
+    capture = CaptureSharing()
+    run_dir = train(config, progress="none", callbacks=[capture])
+    assert capture.shared
+    checkpoint = latest_checkpoint(run_dir)
+    policy = algorithm_class("recurrent_a2c").load(checkpoint / MODEL_FILE, device="cpu").policy.state_dict()
+    module = CuriosityModule.load(checkpoint / MODULE_FILE, device="cpu").forward_model.state_dict()
+    for name, weight in module.items():  # one network, saved twice
+        assert th.equal(policy[f"features_extractor.forward_model.{name}"], weight), name
+    resumed = CaptureAtStart()
+    sharing = CaptureSharing()
+    train(
+        dataclasses.replace(config, total_timesteps=120),
+        run_dir,
+        resume=True,
+        progress="none",
+        callbacks=[resumed, sharing],
+    )
+    assert sharing.shared
+    assert_matches_checkpoint(resumed, checkpoint)
