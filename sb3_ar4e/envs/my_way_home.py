@@ -2,43 +2,34 @@
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
-import cv2
-import gymnasium as gym
-import numpy as np
-from gymnasium import spaces
-
+from sb3_ar4e.envs.doom_env import (
+    DEFAULT_ACTIONS,
+    DOOM_TICS_PER_SECOND,
+    EPISODE_TIMEOUT_TICS,
+    NEAR_GOAL_UNITS,
+    NOOP,
+    DoomEnv,
+)
 from sb3_ar4e.envs.settings import SPAWN_RANGES, normalize_setting
 from sb3_ar4e.envs.vizdoom_import import import_vizdoom
 from sb3_ar4e.envs.wad import ARMOUR_POSITION, SHIPPED_CFG_NAME, shipped_wad_path
 from sb3_ar4e.envs.wad_cache import patched_wad_path
 
-# The paper's one-hot order; "NOOP" presses nothing.
-DEFAULT_ACTIONS: tuple[str, ...] = ("MOVE_FORWARD", "TURN_RIGHT", "TURN_LEFT", "NOOP")
-NOOP = "NOOP"
-EPISODE_TIMEOUT_TICS = 2100  # the scenario's episode_timeout, in tics after the 10 start tics
-# Within this many map units of the armour a step runs tic by tic, so the frame before the pickup is at hand:
-# 4 tics at the player's top speed (about 17 units a tic) plus the pickup reach (player 16 + item 20 radius).
-NEAR_GOAL_UNITS = 128.0
-DOOM_TICS_PER_SECOND = 35
-
-_ENGINE_ERROR_NAMES = (
-    "ViZDoomUnexpectedExitException",
-    "ViZDoomIsNotRunningException",
-    "ViZDoomErrorException",
-    "SignalException",  # older vizdoom releases raise it when the engine gets a signal
-    "SharedMemoryException",
-    "MessageQueueException",
-)
-
-_Result = TypeVar("_Result")
+__all__ = [
+    "DEFAULT_ACTIONS",
+    "DOOM_TICS_PER_SECOND",
+    "EPISODE_TIMEOUT_TICS",
+    "NEAR_GOAL_UNITS",
+    "NOOP",
+    "MyWayHomeEnv",
+]
 
 
-class MyWayHomeEnv(gym.Env[np.ndarray, np.int64]):
+class MyWayHomeEnv(DoomEnv):
     """VizDoom MyWayHome: find the green armour in a maze of nine rooms.
 
     Observations are grey-scale frames of shape ``(1, height, width)``, uint8, downscaled from the
@@ -68,7 +59,8 @@ class MyWayHomeEnv(gym.Env[np.ndarray, np.int64]):
     :param wad_path: WAD to load instead of the setting's (e.g. from ``patched_wad_path``)
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": DOOM_TICS_PER_SECOND / 4}
+    task_name = "MyWayHome"
+    _goal_position = ARMOUR_POSITION
 
     def __init__(
         self,
@@ -81,176 +73,33 @@ class MyWayHomeEnv(gym.Env[np.ndarray, np.int64]):
         episode_timeout: int = EPISODE_TIMEOUT_TICS,
         wad_path: str | Path | None = None,
     ) -> None:
-        vizdoom = import_vizdoom()
+        import_vizdoom()  # a missing vizdoom is reported before a bad setting
         self.setting = normalize_setting(setting)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if not isinstance(frame_skip, (int, np.integer)) or frame_skip < 1:
-            raise ValueError(f"frame_skip must be a positive int, got {frame_skip!r}")
-        if not isinstance(episode_timeout, (int, np.integer)) or episode_timeout < 1:
-            raise ValueError(f"episode_timeout must be a positive number of tics, got {episode_timeout!r}")
-        self.render_mode = render_mode
-        self.frame_skip = int(frame_skip)
-        self.episode_timeout = int(episode_timeout)
-        self.obs_height, self.obs_width = _parse_obs_size(obs_size)
-        self.action_names = tuple(actions)
-        buttons, self._button_states = _parse_actions(self.action_names, vizdoom.Button)
-        # The curiosity wrapper reads this through VecEnv.get_attr; None if no action is a no-op.
-        self.noop_action: int | None = next(
-            (index for index, state in enumerate(self._button_states) if not any(state)), None
+        self._wad_override = Path(wad_path) if wad_path is not None else None
+        super().__init__(
+            render_mode=render_mode,
+            frame_skip=frame_skip,
+            obs_size=obs_size,
+            actions=actions,
+            screen_resolution=screen_resolution,
+            episode_timeout=episode_timeout,
         )
-        self.metadata = {**self.metadata, "render_fps": DOOM_TICS_PER_SECOND / self.frame_skip}
-        self.observation_space = spaces.Box(0, 255, (1, self.obs_height, self.obs_width), np.uint8)
-        self.action_space = spaces.Discrete(len(self._button_states))
-
-        if wad_path is not None:
-            self.wad_path = Path(wad_path)
-        elif self.setting == "dense":
-            self.wad_path = shipped_wad_path()
-        else:
-            self.wad_path = patched_wad_path(*SPAWN_RANGES[self.setting])
-        if not self.wad_path.is_file():
-            raise FileNotFoundError(f"MyWayHome WAD not found: {self.wad_path}")
-        if not hasattr(vizdoom.ScreenResolution, str(screen_resolution)):
-            raise ValueError(f"unknown screen_resolution {screen_resolution!r}; expected e.g. 'RES_160X120'")
-
-        self._engine_errors = tuple(
-            error for name in _ENGINE_ERROR_NAMES if isinstance(error := getattr(vizdoom, name, None), type)
-        )
-        self._game = vizdoom.DoomGame()
-        self._game.load_config(str(Path(vizdoom.scenarios_path) / SHIPPED_CFG_NAME))
-        self._game.set_doom_scenario_path(str(self.wad_path))
-        self._game.set_window_visible(False)
-        self._game.set_sound_enabled(False)
-        self._game.set_screen_resolution(getattr(vizdoom.ScreenResolution, str(screen_resolution)))
-        # Colour even when not rendering, so observations do not depend on render_mode.
-        self._game.set_screen_format(vizdoom.ScreenFormat.RGB24)
-        self._game.set_available_buttons(buttons)
-        self._variables = (
-            vizdoom.GameVariable.POSITION_X,
-            vizdoom.GameVariable.POSITION_Y,
-            vizdoom.GameVariable.ANGLE,
-        )
-        self._game.set_available_game_variables(list(self._variables))
-        self._game.set_episode_timeout(0)  # truncation is counted in step(), see the class docstring
-        self._engine_call(self._game.init)
-        self._closed = False
-        self._needs_reset = True
-        self._frame_rgb: np.ndarray | None = None
-        self._observation = np.zeros(self.observation_space.shape, dtype=np.uint8)
-        self._position = (math.inf, math.inf)
 
     def __repr__(self) -> str:
         return f"MyWayHomeEnv(setting={self.setting!r}, wad={self.wad_path.name!r})"
 
-    def _engine_call(self, function: Callable[..., _Result], *args: Any) -> _Result:
-        """Call into the engine, turning a dead engine process into a RuntimeError that names the env."""
-        try:
-            return function(*args)
-        except self._engine_errors as error:
-            self._needs_reset = True
-            raise RuntimeError(
-                f"{self!r}: the ViZDoom engine process failed or exited ({type(error).__name__}: {error}); "
-                "close this env and make a new one"
-            ) from error
+    def _scenario_wad(self) -> Path:
+        if self._wad_override is not None:
+            return self._wad_override
+        if self.setting == "dense":
+            return shipped_wad_path()
+        return patched_wad_path(*SPAWN_RANGES[self.setting])
 
-    def _read_frame(self) -> None:
-        state = self._game.get_state()
-        if state is None:  # episode over: keep the previous frame
-            return
-        self._frame_rgb = state.screen_buffer
-        grey = cv2.cvtColor(self._frame_rgb, cv2.COLOR_RGB2GRAY)
-        if grey.shape != (self.obs_height, self.obs_width):
-            grey = cv2.resize(grey, (self.obs_width, self.obs_height), interpolation=cv2.INTER_AREA)
-        self._observation = grey[np.newaxis]
+    def _configure_game(self, game: Any, vizdoom: Any) -> None:
+        # The shipped config: skill 5, living reward -0.0001, 10 start tics, no HUD.
+        game.load_config(str(Path(vizdoom.scenarios_path) / SHIPPED_CFG_NAME))
 
-    def _info(self, success: bool) -> dict[str, Any]:
-        x, y, angle = (self._game.get_game_variable(variable) for variable in self._variables)
-        self._position = (x, y)
-        tics = self._game.get_episode_time() - self._game.get_episode_start_time()
-        return {"success": success, "position": (float(x), float(y)), "angle": float(angle), "tics": int(tics)}
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start an episode; the spawn spot and facing angle come from the engine's seeded RNG.
-
-        :param seed: seeds this env's generator, which draws the engine seed of every episode
-        :param options: unused
-        """
-        if self._closed:
-            raise RuntimeError(f"{self!r} is closed")
-        super().reset(seed=seed)
-        self._engine_call(self._game.set_seed, int(self.np_random.integers(2**31 - 1)))
-        self._engine_call(self._game.new_episode)
-        self._needs_reset = False
-        self._engine_call(self._read_frame)
-        return self._observation.copy(), self._engine_call(self._info, False)
-
-    def step(self, action: int | np.integer) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Hold ``action`` for ``frame_skip`` tics.
-
-        :param action: index into the action set
-        """
-        if self._needs_reset:
-            raise RuntimeError(f"{self!r}: call reset() before step() (after creation or an episode end)")
-        if not self.action_space.contains(action):
-            raise ValueError(f"action must be an int in [0, {self.action_space.n}), got {action!r}")
-        reward = self._engine_call(self._act, self._button_states[int(action)])
+    def _episode_outcome(self) -> tuple[bool, bool, float]:
         # The engine timeout is off, so a finished episode means the map exit at the armour.
-        terminated = self._engine_call(self._game.is_episode_finished)
-        success = terminated and not self._game.is_player_dead()
-        self._engine_call(self._read_frame)
-        info = self._engine_call(self._info, success)
-        truncated = not terminated and info["tics"] >= self.episode_timeout
-        self._needs_reset = terminated or truncated
-        return self._observation.copy(), float(reward), terminated, truncated, info
-
-    def _act(self, buttons: list[int]) -> float:
-        """Hold the buttons for ``frame_skip`` tics; near the armour tic by tic, reading each tic's frame."""
-        if math.dist(self._position, ARMOUR_POSITION) > NEAR_GOAL_UNITS:
-            return self._game.make_action(buttons, self.frame_skip)
-        reward = 0.0
-        for _ in range(self.frame_skip):
-            reward += self._game.make_action(buttons, 1)
-            if self._game.is_episode_finished():
-                break
-            self._read_frame()
-        return reward
-
-    def render(self) -> np.ndarray | None:
-        """The last colour frame, ``(height, width, 3)`` uint8, if ``render_mode="rgb_array"``."""
-        if self.render_mode != "rgb_array":
-            return None
-        if self._frame_rgb is None:
-            raise RuntimeError(f"{self!r}: call reset() before render()")
-        return self._frame_rgb.copy()
-
-    def close(self) -> None:
-        """End the engine process; safe to call more than once."""
-        if not getattr(self, "_closed", True):
-            self._closed = True
-            self._game.close()
-
-
-def _parse_obs_size(obs_size: int | tuple[int, int]) -> tuple[int, int]:
-    size = (obs_size, obs_size) if isinstance(obs_size, (int, np.integer)) else tuple(obs_size)
-    if len(size) != 2 or not all(isinstance(s, (int, np.integer)) and s > 0 for s in size):
-        raise ValueError(f"obs_size must be a positive int or (height, width), got {obs_size!r}")
-    return int(size[0]), int(size[1])
-
-
-def _parse_actions(actions: Sequence[str], button_enum: Any) -> tuple[list[Any], list[list[int]]]:
-    """Buttons to make available and the button state of each action."""
-    if isinstance(actions, str) or len(actions) == 0:
-        raise ValueError(f"actions must be a non-empty sequence of names, got {actions!r}")
-    pressed_per_action = []
-    for action in actions:
-        names = [] if action == NOOP else [name.strip() for name in str(action).split("+")]
-        unknown = [name for name in names if not hasattr(button_enum, name)]
-        if unknown:
-            raise ValueError(f"unknown button(s) {unknown} in action {action!r}; use vizdoom.Button names or 'NOOP'")
-        pressed_per_action.append(names)
-    buttons = list(dict.fromkeys(name for names in pressed_per_action for name in names))
-    states = [[int(button in names) for button in buttons] for names in pressed_per_action]
-    return [getattr(button_enum, name) for name in buttons], states
+        terminated = self._game.is_episode_finished()
+        return terminated, terminated and not self._game.is_player_dead(), 0.0

@@ -6,13 +6,15 @@ ACS whose ``MINI`` chunk holds the map variables ``armour_x``, ``armour_tid``,
 ``map_point_start_id`` and ``map_points``; the ENTER script teleports the player to a random map
 spot with a TID in ``[map_point_start_id, map_point_start_id + map_points - 1]``. Rewriting the last
 two gives the sparse and very sparse settings of the ICM and AR4E papers from the shipped file.
-:func:`read_map_geometry` reads the floor plan and map things from the UDMF ``TEXTMAP`` lump.
+:func:`read_map_geometry` reads the floor plan and map things from the UDMF ``TEXTMAP`` lump;
+:func:`pack_wad` writes a PWAD (the generated mazes of :mod:`sb3_ar4e.envs.maze`).
 """
 
 from __future__ import annotations
 
 import re
 import struct
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -94,6 +96,23 @@ def read_lump_directory(data: bytes) -> list[Lump]:
             raise WadFormatError(f"lump {name!r} (offset {offset}, size {size}) lies outside the WAD")
         lumps.append(Lump(name=name, offset=offset, size=size))
     return lumps
+
+
+def pack_wad(lumps: Sequence[tuple[str, bytes]]) -> bytes:
+    """Build a PWAD from named lumps, in order: header, lump data, then the directory.
+
+    :param lumps: ``(name, data)`` pairs; names of at most 8 ASCII characters (a map is its marker lump,
+        e.g. ``("MAP01", b"")``, then ``TEXTMAP`` and ``ENDMAP``)
+    """
+    body, directory, offset = bytearray(), bytearray(), _HEADER.size
+    for name, data in lumps:
+        raw_name = name.encode("ascii")
+        if not 1 <= len(raw_name) <= 8:
+            raise ValueError(f"lump names are 1 to 8 ASCII characters, got {name!r}")
+        directory += _DIR_ENTRY.pack(offset, len(data), raw_name)
+        body += data
+        offset += len(data)
+    return _HEADER.pack(b"PWAD", len(lumps), offset) + bytes(body) + bytes(directory)
 
 
 def find_lump(data: bytes, name: str) -> Lump:

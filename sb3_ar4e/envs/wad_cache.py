@@ -1,10 +1,10 @@
-"""Per-user cache of patched MyWayHome WADs.
+"""Per-user cache of generated WADs: patched MyWayHome WADs and the mazes of :mod:`sb3_ar4e.envs.maze`.
 
-A patched WAD is a pure function of the shipped WAD and the spawn range, so it is rebuilt in memory
-(28 KB, microseconds) on every call and compared with the cached copy by SHA-256: a stale,
-truncated or hand-edited copy is replaced. Writes go to a temporary file in the cache directory and
-are moved into place with :func:`os.replace`, which is atomic, so eight envs starting at once each
-see either no file or a complete one.
+Each is a pure function of its inputs (shipped WAD and spawn range; maze size and seed), so it is
+rebuilt in memory (tens of KB, microseconds) on every call and compared with the cached copy by
+SHA-256: a stale, truncated or hand-edited copy is replaced. Writes go to a temporary file in the
+cache directory and are moved into place with :func:`os.replace`, which is atomic, so eight envs
+starting at once each see either no file or a complete one.
 """
 
 from __future__ import annotations
@@ -53,18 +53,30 @@ def patched_wad_path(
     """
     source = Path(source_wad) if source_wad is not None else shipped_wad_path()
     patched = patch_spawn_range(source.read_bytes(), start_id, n_points)
-    digest = hashlib.sha256(patched).hexdigest()
+    return cached_wad(f"my_way_home_spawn{start_id}x{n_points}", patched, cache_dir, "patched MyWayHome WAD")
+
+
+def cached_wad(stem: str, data: bytes, cache_dir: str | Path | None = None, what: str = "WAD") -> Path:
+    """Path of a cached file ``<stem>_<digest>.wad`` holding ``data``, written (atomically) if missing or stale.
+
+    :param stem: file name before the digest, e.g. ``"maze_3x3_seed0"``
+    :param data: the whole WAD
+    :param cache_dir: where to keep the copy; ``None`` for :func:`default_cache_dir`
+    :param what: what the file is, for the error message
+    :raises OSError: if the cache directory cannot be written (set ``SB3_AR4E_CACHE`` elsewhere)
+    """
+    digest = hashlib.sha256(data).hexdigest()
     directory = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    # The digest in the name keeps copies made from different vizdoom releases apart.
-    target = directory / f"my_way_home_spawn{start_id}x{n_points}_{digest[:16]}.wad"
+    # The digest in the name keeps copies made from different vizdoom releases (or generator versions) apart.
+    target = directory / f"{stem}_{digest[:16]}.wad"
     if _sha256_of_file(target) == digest:
         return target
     try:
         directory.mkdir(parents=True, exist_ok=True)
-        write_atomic(target, patched)
+        write_atomic(target, data)
     except OSError as error:
         raise OSError(
-            f"cannot write the patched MyWayHome WAD to {directory} ({error}); "
+            f"cannot write the {what} to {directory} ({error}); "
             f"point the {CACHE_ENV_VAR} environment variable at a writable directory"
         ) from error
     return target

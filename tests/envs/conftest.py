@@ -1,4 +1,4 @@
-"""Fixtures for the MyWayHome tests: every env opened through them is closed afterwards, since each
+"""Fixtures for the MyWayHome and maze tests: every env opened through them is closed afterwards, since each
 DoomGame is an engine process of its own and would otherwise outlive the test."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from collections.abc import Callable, Iterator
 
 import pytest
 
-from sb3_ar4e.envs import MyWayHomeEnv
+from sb3_ar4e.envs import MazeEnv, MyWayHomeEnv
 
 
 @pytest.fixture
@@ -29,5 +29,28 @@ def make_env() -> Iterator[Callable[..., MyWayHomeEnv]]:
 def dense_env() -> Iterator[MyWayHomeEnv]:
     """One dense env shared by a module's read-only checks (saves an engine start per test)."""
     env = MyWayHomeEnv("dense")
+    yield env
+    env.close()
+
+
+@pytest.fixture
+def make_maze_env() -> Iterator[Callable[..., MazeEnv]]:
+    """Factory of MazeEnv that closes every env it made when the test ends."""
+    envs: list[MazeEnv] = []
+
+    def factory(*args, **kwargs) -> MazeEnv:
+        env = MazeEnv(*args, **kwargs)
+        envs.append(env)
+        return env
+
+    yield factory
+    for env in envs:
+        env.close()
+
+
+@pytest.fixture(scope="module")
+def maze_env() -> Iterator[MazeEnv]:
+    """One medium maze (seed 0) shared by a module's checks (saves an engine start per test)."""
+    env = MazeEnv("medium", maze_seed=0)
     yield env
     env.close()
