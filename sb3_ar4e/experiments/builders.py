@@ -11,7 +11,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_ar4e.curiosity import AR4EModule, CuriosityModule, ICMModule
-from sb3_ar4e.envs import make_my_way_home_vec_env
+from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.networks import UniverseHeadExtractor
 from sb3_ar4e.recurrent_a2c import RecurrentA2C
@@ -41,14 +41,22 @@ def make_env(
     seed: int | None = None,
     env_kwargs: dict[str, Any] | None = None,
 ) -> VecEnv:
-    """The Monitor-wrapped MyWayHome VecEnv of a run (no curiosity wrapper).
+    """The Monitor-wrapped VecEnv of a run's task, MyWayHome or the maze (no curiosity wrapper).
 
     :param config: the run's config
-    :param setting: another setting than the run's (evaluation)
+    :param setting: another MyWayHome setting than the run's (evaluation)
     :param n_envs: another number of envs than the run's
     :param seed: reset seed of env 0 (env i gets seed + i); default the run's seed
     :param env_kwargs: entries that replace the run's ``env_kwargs``
     """
+    if config.task == "maze":
+        if setting is not None:
+            raise ValueError(f"setting={setting!r} picks a MyWayHome setting; this run's task is the maze")
+        kwargs = {**config.env_kwargs, **(env_kwargs or {})}
+        maze = {name: kwargs.pop(name) for name in ("size", "maze_seed") if name in kwargs}
+        return make_maze_vec_env(
+            n_envs or config.n_envs, config.seed if seed is None else seed, env_kwargs=kwargs, **maze
+        )
     return make_my_way_home_vec_env(
         setting or config.setting,
         n_envs=n_envs or config.n_envs,

@@ -19,6 +19,7 @@ from sb3_ar4e.experiments.config import (
     ALGORITHMS,
     METHODS,
     PRESETS,
+    TASKS,
     ConfigMismatchError,
     TrainConfig,
     canonical_loss_row,
@@ -91,6 +92,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     what = parser.add_argument_group("what to train")
     what.add_argument("--method", choices=METHODS, help=f"curiosity module; none = the A3C row {_default('method')}")
     what.add_argument("--setting", type=_setting, choices=SETTINGS, help=f"reward sparsity {_default('setting')}")
+    what.add_argument(
+        "--task", choices=TASKS, help=f"mywayhome, or maze (a second sparse task; --setting n/a) {_default('task')}"
+    )
     what.add_argument("--algo", choices=ALGORITHMS, help=f"RL algorithm {_default('algo')}")
     what.add_argument(
         "--losses",

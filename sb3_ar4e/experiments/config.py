@@ -15,6 +15,9 @@ from sb3_ar4e.envs import normalize_setting
 #: ``none`` is the paper's A3C row: the same agent without curiosity.
 METHODS: tuple[str, ...] = ("ar4e", "icm", "none")
 ALGORITHMS: tuple[str, ...] = ("recurrent_a2c", "a2c", "ppo", "recurrent_ppo")
+#: ``mywayhome``: VizDoom MyWayHome in ``setting``; ``maze``: a seeded maze of rooms (:class:`~sb3_ar4e.envs.MazeEnv`,
+#: size and maze seed in ``env_kwargs``), the second sparse task every remedy is tried on.
+TASKS: tuple[str, ...] = ("mywayhome", "maze")
 DEFAULT_LOSSES = "L_F+L_I"
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
@@ -59,6 +62,7 @@ class ConfigMismatchError(ValueError):
 #: Fields :meth:`TrainConfig.label` spells out itself, or that do not change what a run learns.
 LABELLED_FIELDS: tuple[str, ...] = (
     "method",
+    "task",
     "setting",
     "algo",
     "total_timesteps",
@@ -128,6 +132,8 @@ class TrainConfig:
 
     :param method: ``"ar4e"``, ``"icm"`` or ``"none"`` (no curiosity: the paper's A3C row)
     :param setting: MyWayHome reward setting, ``"dense"``, ``"sparse"`` or ``"very_sparse"``
+    :param task: ``"mywayhome"`` or ``"maze"`` (the maze ignores ``setting``; its ``size`` and ``maze_seed``
+        go in ``env_kwargs``)
     :param algo: ``"recurrent_a2c"`` (the paper's A3C, run synchronously), ``"a2c"``, ``"ppo"`` or
         ``"recurrent_ppo"``
     :param total_timesteps: env steps over all envs (paper: 20M)
@@ -188,6 +194,7 @@ class TrainConfig:
 
     method: str = "ar4e"
     setting: str = "dense"
+    task: str = "mywayhome"
     algo: str = "recurrent_a2c"
     total_timesteps: int = 20_000
     n_envs: int = 8
@@ -234,6 +241,7 @@ class TrainConfig:
     def __post_init__(self) -> None:
         self.method = _choice(self.method, METHODS, "method")
         self.algo = _choice(self.algo, ALGORITHMS, "algorithm")
+        self.task = _choice(self.task, TASKS, "task")
         self.setting = normalize_setting(self.setting)
         self.losses = canonical_loss_row(self.losses)
         if self.share_features and self.method != "ar4e":
@@ -294,7 +302,7 @@ class TrainConfig:
             parts.append("intrinsic")
         if self.init_from:
             parts.append("finetune")
-        return "-".join([*parts, self.setting, f"s{self.seed}"])
+        return "-".join([*parts, self.setting if self.task == "mywayhome" else self.task, f"s{self.seed}"])
 
     def label(self, hyperparameters: Iterable[str] | None = None) -> str:
         """The name of this run's method in plots, e.g. ``AR4E``, ``ICM``, ``A2C (no curiosity)``, followed by

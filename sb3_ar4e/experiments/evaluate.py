@@ -166,7 +166,10 @@ def evaluate_run(
     :param write: also write the result to ``<run>/evaluation-<setting>-<mode>.json``
     """
     config = read_run_config(run_dir)
-    setting = normalize_setting(setting) if setting is not None else config.setting
+    if setting is None:
+        setting = config.setting if config.task == "mywayhome" else None
+    else:
+        setting = normalize_setting(setting)
     if device is not None:
         config.device = device
     source = resolve_checkpoint(checkpoint if checkpoint is not None else run_dir)
@@ -181,6 +184,7 @@ def evaluate_run(
     result.setting, result.checkpoint = setting, str(source)
     if write:
         write_atomic(
-            RunPaths.of(run_dir).evaluation(result.setting, deterministic), json.dumps(result.to_dict(), indent=2)
+            RunPaths.of(run_dir).evaluation(result.setting or config.task, deterministic),
+            json.dumps(result.to_dict(), indent=2),
         )
     return result

@@ -293,3 +293,15 @@ def test_share_features_trains_one_forward_model_and_keeps_sharing_after_a_resum
     )
     assert sharing.shared
     assert_matches_checkpoint(resumed, checkpoint)
+
+
+def test_the_maze_task_trains_and_evaluates_like_mywayhome(tmp_path):
+    from sb3_ar4e.experiments import evaluate_run
+
+    config = tiny_config(tmp_path, task="maze", env_kwargs={"size": "small", "maze_seed": 1, "episode_timeout": 120})
+    run_dir = train(config, progress="none")
+    assert run_dir.name == "ar4e-maze-s0"
+    assert len(read_episodes(run_dir / "episodes.csv")["step"]) >= 2
+    result = evaluate_run(run_dir, n_episodes=2, n_envs=2)
+    assert result.setting is None and len(result.successes) == 2
+    assert (run_dir / "evaluation-maze-stochastic.json").is_file()
