@@ -71,7 +71,8 @@ class AR4EFeaturesExtractor(BaseFeaturesExtractor):
         super().__init__(observation_space, features_dim=feature_dim)
         self.layout = layout
         self.n_codes, self.noop_code = n_codes, noop_code
-        self.normalize_features = bool(normalize_features)
+        # the module's "reward" mode normalises only its reward; the policy then reads phi as it is
+        self.normalize_features = normalize_features is True
         self.forward_model = StateTransitionNetwork(layout.channels, layout.height, layout.width, n_codes, feature_dim)
         # Hooks that tell the sharing module its weights changed, kept to remove them when sharing again.
         self._sharing_hooks: list[RemovableHandle] = []
@@ -103,7 +104,7 @@ def ar4e_policy_kwargs(module: CuriosityModule) -> dict[str, Any]:
             "n_codes": module.forward_model.arm.n_codes,
             "noop_code": module.noop_code,
             "feature_dim": module.feature_dim,
-            "normalize_features": module.normalize_features,
+            "normalize_features": module.normalize_features is True,
         },
     }
 
@@ -180,7 +181,7 @@ def _check_compatible(model: BaseAlgorithm, extractor: AR4EFeaturesExtractor, mo
     ours = (extractor.image_shape, extractor.n_codes, extractor.noop_code, extractor.features_dim)
     ours += (extractor.normalize_features,)
     theirs = ((layout.channels, layout.height, layout.width), module.forward_model.arm.n_codes, module.noop_code)
-    theirs += (module.feature_dim, module.normalize_features)
+    theirs += (module.feature_dim, module.normalize_features is True)
     if ours != theirs:
         names = "(image shape, n_codes, noop_code, feature_dim, normalize_features)"
         raise ValueError(

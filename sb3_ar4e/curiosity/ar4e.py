@@ -62,8 +62,9 @@ class AR4EModule(CuriosityModule):
     :param detach_target: stop gradients through phi(s_t+1) in L_F1/L_F2 (default False: eq. 8 trains
         prediction and target jointly, as ICM's reference does)
     :param device: torch device
-    :param normalize_features: L2-normalise phi and phi_bar in the losses and the reward (default False; the
-        paper's V.E remedy for rewards that measure the features' size)
+    :param normalize_features: L2-normalise phi and phi_bar: True in the losses and the reward (the paper's V.E
+        remedy for rewards that measure the features' size), ``"reward"`` in the reward only, False (default,
+        the paper's eq. 6) nowhere
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     """
 
@@ -85,7 +86,7 @@ class AR4EModule(CuriosityModule):
         max_grad_norm: float | None = 40.0,
         detach_target: bool = False,
         device: th.device | str = "auto",
-        normalize_features: bool = False,
+        normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
     ) -> None:
         super().__init__(
@@ -189,7 +190,11 @@ class AR4EModule(CuriosityModule):
         return self.unit_features(self.forward_model.predict(trunk, self.arm_responses()[actions]))
 
     def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
-        return self.reduce_features((self.predict(encoded[0], actions) - next_encoded[1]) ** 2)
+        prediction, target = (
+            self.reward_features(self.predict(encoded[0], actions)),
+            self.reward_features(next_encoded[1]),
+        )
+        return self.reduce_features((prediction - target) ** 2)
 
     def error_and_next_encoding(
         self, encoded: Encoding, actions: th.Tensor, next_images: th.Tensor
@@ -199,7 +204,8 @@ class AR4EModule(CuriosityModule):
         next_trunk = self.forward_model.trunk(next_images)
         codes = th.cat([actions, th.full_like(actions, self.noop_code)])
         prediction, next_features = self.predict(th.cat([encoded[0], next_trunk]), codes).split(batch)
-        return self.reduce_features((prediction - next_features) ** 2), (next_trunk, next_features)
+        error = self.reduce_features((self.reward_features(prediction) - self.reward_features(next_features)) ** 2)
+        return error, (next_trunk, next_features)
 
     def compute_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
         (trunk, features), next_features = encoded, next_encoded[1]

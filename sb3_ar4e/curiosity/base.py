@@ -24,6 +24,8 @@ from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
 from sb3_ar4e.networks import count_parameters
 
 FEATURE_REDUCTIONS = ("sum", "mean")
+#: Where features are L2-normalised: nowhere, in the losses and the reward, or in the reward only.
+FEATURE_NORMALIZATIONS: tuple[bool | str, ...] = (False, True, "reward")
 
 
 class CuriosityModule(nn.Module, ABC):
@@ -43,8 +45,9 @@ class CuriosityModule(nn.Module, ABC):
     :param max_grad_norm: clip the module's gradient norm at this value; None does not clip
     :param detach_target: stop the gradient through phi(s_t+1) in the forward losses
     :param device: torch device, "auto" picks CUDA when available
-    :param normalize_features: L2-normalise phi and the prediction to unit length in the losses and the reward
-        (the paper's V.E remedy for rewards that grow with the features' magnitude)
+    :param normalize_features: True: L2-normalise phi and the prediction in the losses and the reward (the
+        paper's V.E remedy for rewards that grow with the features' magnitude); ``"reward"``: in the reward only,
+        so the losses train the features as the paper does and the reward measures direction, not size
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     """
 
@@ -60,10 +63,12 @@ class CuriosityModule(nn.Module, ABC):
         max_grad_norm: float | None,
         detach_target: bool,
         device: th.device | str,
-        normalize_features: bool = False,
+        normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
     ) -> None:
         super().__init__()
+        if normalize_features not in FEATURE_NORMALIZATIONS:
+            raise ValueError(f"normalize_features must be False, True or 'reward', got {normalize_features!r}")
         if feature_reduction not in FEATURE_REDUCTIONS:
             raise ValueError(f"feature_reduction must be one of {FEATURE_REDUCTIONS}, got {feature_reduction!r}")
         self.layout = ImageLayout.from_space(observation_space)
@@ -77,7 +82,7 @@ class CuriosityModule(nn.Module, ABC):
         self.normalize_reward = normalization_mode(normalize_reward)
         self.max_grad_norm = max_grad_norm
         self.detach_target = detach_target
-        self.normalize_features = bool(normalize_features)
+        self.normalize_features = normalize_features
         self.reward_gamma = reward_gamma
         self.device = get_device(device)
         self.reward_normalizer = (
@@ -151,7 +156,15 @@ class CuriosityModule(nn.Module, ABC):
         return self._weights_version
 
     def unit_features(self, features: th.Tensor) -> th.Tensor:
-        """Features as the losses and the reward see them: L2-normalised with ``normalize_features``.
+        """Features as the losses see them: L2-normalised with ``normalize_features=True``.
+
+        :param features: shape (B, feature_dim)
+        :return: the same shape
+        """
+        return F.normalize(features, dim=1) if self.normalize_features is True else features
+
+    def reward_features(self, features: th.Tensor) -> th.Tensor:
+        """Features as the reward sees them: L2-normalised with ``normalize_features`` True or ``"reward"``.
 
         :param features: shape (B, feature_dim)
         :return: the same shape

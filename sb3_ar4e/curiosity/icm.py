@@ -36,7 +36,8 @@ class ICMModule(CuriosityModule):
     :param max_grad_norm: gradient-norm clip (reference: 40); None does not clip
     :param detach_target: stop gradients through phi(s_t+1) in the forward loss (reference: False)
     :param device: torch device
-    :param normalize_features: L2-normalise phi and the forward model's prediction (default False)
+    :param normalize_features: L2-normalise phi and the forward model's prediction: True in the losses and the
+        reward, ``"reward"`` in the reward only, False (default) nowhere
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     """
 
@@ -54,7 +55,7 @@ class ICMModule(CuriosityModule):
         max_grad_norm: float | None = 40.0,
         detach_target: bool = False,
         device: th.device | str = "auto",
-        normalize_features: bool = False,
+        normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
     ) -> None:
         super().__init__(
@@ -104,7 +105,9 @@ class ICMModule(CuriosityModule):
         return self.unit_features(self.forward_model(th.cat([features, one_hot], dim=1)))
 
     def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
-        return self._error(self.predict(encoded[0], actions), next_encoded[0])
+        return self._error(
+            self.reward_features(self.predict(encoded[0], actions)), self.reward_features(next_encoded[0])
+        )
 
     def _error(self, prediction: th.Tensor, next_features: th.Tensor) -> th.Tensor:
         target = next_features.detach() if self.detach_target else next_features

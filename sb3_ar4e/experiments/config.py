@@ -96,6 +96,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
 
 #: Fields with a closed set of values (None: the paper's behaviour).
 CHOICES: dict[str, tuple[Any, ...]] = {
+    "normalize_features": (False, True, "reward"),
     "feature_reduction": (None, "sum", "mean"),
     "normalize_reward": (None, "reward", "return"),
     "episodic_novelty": (None, "phi", "frame"),
@@ -155,8 +156,9 @@ class TrainConfig:
         stayed at chance and AR4E's r_i below 4e-3 per step (measured, docs/results.md)
     :param curiosity_epochs: passes of the module over each rollout
     :param curiosity_batch_size: transitions per module update; None: the whole rollout in one step
-    :param normalize_features: L2-normalise phi and the prediction in the module's losses and reward (paper:
-        no; its V.E names it as the remedy for rewards that measure the features' size)
+    :param normalize_features: L2-normalise phi and the prediction: True in the module's losses and reward,
+        ``"reward"`` in the reward only (paper: False; its V.E names normalising as the remedy for rewards that
+        measure the features' size)
     :param feature_reduction: ``"sum"`` or ``"mean"`` of the squared feature error; None: the module's default
         (AR4E mean, ICM sum)
     :param normalize_reward: None (paper), ``"reward"`` or ``"return"``: divide the error by the running std of
@@ -210,7 +212,7 @@ class TrainConfig:
     curiosity_learning_rate: float = 1e-3
     curiosity_epochs: int = 1
     curiosity_batch_size: int | None = None
-    normalize_features: bool = False
+    normalize_features: bool | str = False
     feature_reduction: str | None = None
     normalize_reward: str | None = None
     episodic_novelty: str | None = None

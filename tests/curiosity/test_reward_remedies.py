@@ -77,3 +77,26 @@ def test_return_normalization_makes_eta_the_scale_of_the_normalised_reward_and_s
 def test_bad_normalization_names_the_valid_values():
     with pytest.raises(ValueError, match="'reward' or 'return'"):
         AR4EModule(OBS, ACTIONS, normalize_reward="std")
+
+
+@pytest.mark.parametrize("module_class", [AR4EModule, ICMModule])
+def test_reward_only_normalization_keeps_the_papers_losses_and_pays_the_distance_of_directions(module_class):
+    obs, actions, next_obs = transitions()
+    th.manual_seed(0)
+    plain = module_class(OBS, ACTIONS, eta=1.0, reward_clip=None)
+    th.manual_seed(0)
+    reward_only = module_class(OBS, ACTIONS, eta=1.0, reward_clip=None, normalize_features="reward")
+    th.manual_seed(1)
+    plain_parts = plain.loss(obs, actions, next_obs)
+    th.manual_seed(1)
+    assert reward_only.loss(obs, actions, next_obs) == pytest.approx(plain_parts, nan_ok=True)
+    with th.no_grad():
+        encoded, next_encoded = reward_only.encode_observations(obs), reward_only.encode_observations(next_obs)
+        action_tensor = reward_only.action_tensor(actions)
+        prediction = reward_only.predict(encoded[0], action_tensor)  # both modules predict from phi's encoding
+        unit = th.nn.functional.normalize
+        distance = (unit(prediction, dim=1) - unit(reward_only.features(next_encoded), dim=1)).pow(2)
+        expected = reward_only.reduce_features(distance) * (0.5 if module_class is ICMModule else 1.0)
+    np.testing.assert_allclose(reward_only.intrinsic_reward(obs, actions, next_obs), expected.numpy(), rtol=1e-4)
+    with pytest.raises(ValueError, match="normalize_features"):
+        module_class(OBS, ACTIONS, normalize_features="loss")
