@@ -41,7 +41,8 @@ class CuriosityModule(nn.Module, ABC):
     :param feature_reduction: "sum" (the paper's squared L2 norm) or "mean" over feature dimensions
     :param reward_clip: clip intrinsic rewards to [0, reward_clip]; None leaves them unclipped
     :param normalize_reward: None; "reward" (or True) divides the error by its running std; "return" by the
-        running std of its discounted return (see :class:`IntrinsicRewardNormalizer`); eta then scales the result
+        running std of its discounted return; "action" by the running mean error of the action taken (see
+        :class:`IntrinsicRewardNormalizer`); eta then scales the result
     :param max_grad_norm: clip the module's gradient norm at this value; None does not clip
     :param detach_target: stop the gradient through phi(s_t+1) in the forward losses
     :param device: torch device, "auto" picks CUDA when available
@@ -224,11 +225,16 @@ class CuriosityModule(nn.Module, ABC):
         :return: float32 array of shape (B,)
         """
         with th.inference_mode():
-            error = self.prediction_error(*self._encode_transitions(observations, actions, next_observations))
-        return self.reward_from_error(error)
+            encoded, action_tensor, next_encoded = self._encode_transitions(observations, actions, next_observations)
+            error = self.prediction_error(encoded, action_tensor, next_encoded)
+        return self.reward_from_error(error, actions=action_tensor)
 
     def reward_from_error(
-        self, error: th.Tensor, factor: np.ndarray | None = None, dones: np.ndarray | None = None
+        self,
+        error: th.Tensor,
+        factor: np.ndarray | None = None,
+        dones: np.ndarray | None = None,
+        actions: np.ndarray | th.Tensor | None = None,
     ) -> np.ndarray:
         """Rewards from prediction errors: ``eta * error`` (eq. 6), times an episodic factor if given; with
         ``normalize_reward`` the error is divided by the running std first, so eta is then the scale of the
@@ -238,13 +244,16 @@ class CuriosityModule(nn.Module, ABC):
         :param factor: a per-transition factor on the error (e.g. :class:`EpisodicNovelty`'s), or None
         :param dones: for one VecEnv step, which envs' episodes ended (``"return"`` normalisation tracks each
             env's return); None for any other batch, which ``"return"`` scales without updating its statistics
+        :param actions: a_t of the transitions (``"action"`` normalisation divides by each action's mean)
         :return: float32 rewards, shape (B,)
         """
         reward = error.double().cpu().numpy()
+        if isinstance(actions, th.Tensor):
+            actions = actions.cpu().numpy()
         if factor is not None:
             reward = reward * factor
         if self.reward_normalizer is not None:
-            reward = self.reward_normalizer(reward, dones)
+            reward = self.reward_normalizer(reward, dones, actions)
         reward = self.eta * reward
         if self.reward_clip is not None:
             reward = np.clip(reward, 0.0, self.reward_clip)

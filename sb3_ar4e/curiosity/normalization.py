@@ -1,5 +1,6 @@
 """Scaling of intrinsic rewards by a running estimate of their spread: of each reward, or of the discounted
-intrinsic return (the practice of RND and of Burda et al.'s large-scale curiosity study)."""
+intrinsic return (the practice of RND and of Burda et al.'s large-scale curiosity study), or by each action's
+running mean (a turn's prediction error is about twice a forward move's whatever the novelty)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,10 @@ from typing import Any
 import numpy as np
 
 #: ``None``: rewards as eq. 6 gives them; ``"reward"``: divided by the running std of r_i;
-#: ``"return"``: divided by the running std of the discounted intrinsic return.
-REWARD_NORMALIZATIONS: tuple[str | None, ...] = (None, "reward", "return")
+#: ``"return"``: divided by the running std of the discounted intrinsic return; ``"action"``: divided by the
+#: running mean of the rewards of the same action, so every action is paid 1 on average and only novelty
+#: above that action's usual error pays more.
+REWARD_NORMALIZATIONS: tuple[str | None, ...] = (None, "reward", "return", "action")
 
 
 def normalization_mode(value: bool | str | None) -> str | None:
@@ -24,7 +27,7 @@ def normalization_mode(value: bool | str | None) -> str | None:
         return None
     if isinstance(value, str) and value.lower() in REWARD_NORMALIZATIONS:
         return value.lower()
-    raise ValueError(f"normalize_reward must be one of None, True, 'reward' or 'return', got {value!r}")
+    raise ValueError(f"normalize_reward must be one of None, True, 'reward', 'return' or 'action', got {value!r}")
 
 
 class IntrinsicRewardNormalizer:
@@ -47,8 +50,8 @@ class IntrinsicRewardNormalizer:
     """
 
     def __init__(self, mode: str, gamma: float = 0.99, window: int | None = 10_000, epsilon: float = 1e-8) -> None:
-        if mode not in ("reward", "return"):
-            raise ValueError(f"mode must be 'reward' or 'return', got {mode!r}")
+        if mode not in ("reward", "return", "action"):
+            raise ValueError(f"mode must be 'reward', 'return' or 'action', got {mode!r}")
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
         if window is not None and window < 1:
@@ -56,6 +59,8 @@ class IntrinsicRewardNormalizer:
         self.mode, self.gamma, self.window, self.epsilon = mode, gamma, window, epsilon
         self.mean, self.var, self.count = 0.0, 1.0, 0
         self.returns: np.ndarray | None = None
+        self.action_means = np.zeros(0)  # "action" mode: running mean reward of each action
+        self.action_counts = np.zeros(0, dtype=np.int64)
 
     @property
     def scale(self) -> float:
@@ -79,15 +84,20 @@ class IntrinsicRewardNormalizer:
         self.mean += weight * delta
         self.count += len(samples)
 
-    def __call__(self, rewards: np.ndarray, dones: np.ndarray | None = None) -> np.ndarray:
+    def __call__(
+        self, rewards: np.ndarray, dones: np.ndarray | None = None, actions: np.ndarray | None = None
+    ) -> np.ndarray:
         """Update the statistics with one step's rewards and return them scaled.
 
         :param rewards: one reward per env, shape (n_envs,)
         :param dones: which envs' episodes ended with this step (their returns restart at the next step);
             None for a batch that is not one step of a VecEnv: then nothing is updated in ``"return"`` mode
-        :return: float64 rewards divided by the running std
+        :param actions: the actions taken (needed in ``"action"`` mode)
+        :return: float64 rewards divided by the running std (or the action's running mean)
         """
         rewards = np.asarray(rewards, dtype=np.float64)
+        if self.mode == "action":
+            return self._per_action(rewards, actions)
         if self.mode == "reward":
             self.update(rewards)
         elif dones is not None:
@@ -98,6 +108,23 @@ class IntrinsicRewardNormalizer:
             self.returns[np.asarray(dones, dtype=bool)] = 0.0
         return rewards / self.scale
 
+    def _per_action(self, rewards: np.ndarray, actions: np.ndarray | None) -> np.ndarray:
+        if actions is None:
+            raise ValueError("'action' normalisation needs the actions of the rewards")
+        actions = np.asarray(actions, dtype=np.int64).reshape(-1)
+        if len(self.action_means) <= actions.max(initial=-1):
+            grow = actions.max() + 1 - len(self.action_means)
+            self.action_means = np.concatenate([self.action_means, np.zeros(grow)])
+            self.action_counts = np.concatenate([self.action_counts, np.zeros(grow, dtype=np.int64)])
+        for action in np.unique(actions):
+            taken = rewards[actions == action]
+            weight = len(taken) / (self.action_counts[action] + len(taken))
+            if self.window is not None:
+                weight = max(weight, min(1.0, len(taken) / self.window))
+            self.action_means[action] += weight * (taken.mean() - self.action_means[action])
+            self.action_counts[action] += len(taken)
+        return rewards / (self.action_means[actions] + self.epsilon)
+
     def reset(self) -> None:
         """Forget the per-env returns (the VecEnv was reset); the statistics stay."""
         self.returns = None
@@ -105,8 +132,16 @@ class IntrinsicRewardNormalizer:
     def get_state(self) -> dict[str, Any]:
         """:return: the running statistics (the per-env returns belong to episodes that a resume does not
         continue)"""
-        return {"mean": self.mean, "var": self.var, "count": self.count}
+        return {
+            "mean": self.mean,
+            "var": self.var,
+            "count": self.count,
+            "action_means": self.action_means.tolist(),
+            "action_counts": self.action_counts.tolist(),
+        }
 
     def set_state(self, state: dict[str, Any]) -> None:
         """:param state: a dict from :meth:`get_state`"""
         self.mean, self.var, self.count = float(state["mean"]), float(state["var"]), int(state["count"])
+        self.action_means = np.asarray(state.get("action_means", []), dtype=np.float64)
+        self.action_counts = np.asarray(state.get("action_counts", []), dtype=np.int64)

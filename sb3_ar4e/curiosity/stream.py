@@ -73,4 +73,4 @@ class IntrinsicRewardStream:
         self._encoded, self._version = next_encoded, module.weights_version
         dones = np.zeros(len(error), dtype=bool)
         dones[done_rows] = True
-        return module.reward_from_error(error, factor, dones)
+        return module.reward_from_error(error, factor, dones, actions)

@@ -98,7 +98,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
 CHOICES: dict[str, tuple[Any, ...]] = {
     "normalize_features": (False, True, "reward"),
     "feature_reduction": (None, "sum", "mean"),
-    "normalize_reward": (None, "reward", "return"),
+    "normalize_reward": (None, "reward", "return", "action"),
     "episodic_novelty": (None, "phi", "frame"),
 }
 
@@ -161,8 +161,9 @@ class TrainConfig:
         measure the features' size)
     :param feature_reduction: ``"sum"`` or ``"mean"`` of the squared feature error; None: the module's default
         (AR4E mean, ICM sum)
-    :param normalize_reward: None (paper), ``"reward"`` or ``"return"``: divide the error by the running std of
-        r_i or of the discounted intrinsic return; eta then scales the normalised reward
+    :param normalize_reward: None (paper), ``"reward"``, ``"return"`` or ``"action"``: divide the error by the
+        running std of r_i or of the discounted intrinsic return, or by the running mean error of the action
+        taken; eta then scales the normalised reward
     :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"``: multiply r_i by 1 / sqrt(visits of
         s_t+1's coarse code in the episode) (RIDE's episodic count)
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip

@@ -9,7 +9,7 @@ from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, normaliz
 def test_modes_are_canonical_and_bad_ones_name_the_valid_values():
     assert normalization_mode(True) == "reward" and normalization_mode(False) is None
     assert normalization_mode("Return") == "return" and normalization_mode(None) is None
-    with pytest.raises(ValueError, match="'reward' or 'return'"):
+    with pytest.raises(ValueError, match="'return' or 'action'"):
         normalization_mode("returns")
 
 
@@ -69,3 +69,23 @@ def test_bad_arguments_are_named():
         IntrinsicRewardNormalizer("return", gamma=1.5)
     with pytest.raises(ValueError, match="window"):
         IntrinsicRewardNormalizer("return", window=0)
+
+
+def test_action_mode_pays_every_action_one_on_average_whatever_its_usual_error():
+    normalizer = IntrinsicRewardNormalizer("action", window=None)
+    rng = np.random.default_rng(0)
+    scaled = {0: [], 1: []}
+    for _ in range(500):
+        actions = rng.integers(0, 2, 8)
+        errors = rng.exponential(size=8) * np.where(actions == 1, 2.0, 1.0)  # action 1's error is twice 0's
+        for action, value in zip(actions, normalizer(errors, actions=actions), strict=True):
+            scaled[int(action)].append(value)
+    assert np.mean(scaled[0][100:]) == pytest.approx(1.0, rel=0.1)
+    assert np.mean(scaled[1][100:]) == pytest.approx(1.0, rel=0.1)
+    copy = IntrinsicRewardNormalizer("action")
+    copy.set_state(normalizer.get_state())
+    np.testing.assert_allclose(
+        copy(np.ones(2), actions=np.array([0, 1])), normalizer(np.ones(2), actions=np.array([0, 1]))
+    )
+    with pytest.raises(ValueError, match="needs the actions"):
+        normalizer(np.ones(2))
