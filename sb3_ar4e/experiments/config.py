@@ -363,6 +363,17 @@ class TrainConfig:
             raise ValueError(f"unknown TrainConfig field(s): {', '.join(unknown)}")
         return cls(**values)
 
+    @classmethod
+    def from_saved(cls, values: dict[str, Any]) -> TrainConfig:
+        """Rebuild a saved config (a run's ``config.json``, a checkpoint's or a study's): a field it lacks
+        because the run predates the field takes the value that reproduces how that run was trained
+        (:data:`ADDED_FIELDS`), not today's default.
+
+        :param values: a dict from :meth:`to_dict`, of this or an older version
+        :raises ValueError: naming any key that is not a field
+        """
+        return cls.from_dict({**{k: v for k, v in ADDED_FIELDS.items() if k not in values}, **values})
+
     def to_json(self) -> str:
         """:return: the config as indented JSON"""
         return json.dumps(self.to_dict(), indent=2, sort_keys=False) + "\n"
@@ -394,6 +405,20 @@ _FIELD_DEFAULTS: dict[str, Any] = {
     for f in dataclasses.fields(TrainConfig)
 }
 
+
+#: Fields added after runs were published, with the value that reproduces a run saved without them.
+ADDED_FIELDS: dict[str, Any] = {
+    "task": "mywayhome",
+    "normalize_features": False,
+    "feature_reduction": None,
+    "normalize_reward": None,
+    "episodic_novelty": None,
+    "total_reward_clip": None,
+    "share_features": False,
+    "timeout_as_terminal": False,
+    "adam_eps": None,
+    "wrapper_kwargs": {},
+}
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
 #: module learning rate, eq. 6 as printed, SB3's bootstrapped timeouts), where the defaults are what measured

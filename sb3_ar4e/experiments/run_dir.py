@@ -92,6 +92,6 @@ def read_run_config(run_dir: str | os.PathLike) -> TrainConfig:
     except (OSError, json.JSONDecodeError) as error:
         raise RunDirError(f"{run_dir}: cannot read {paths.config.name}: {error}") from error
     try:
-        return TrainConfig.from_dict(values)
+        return TrainConfig.from_saved(values)
     except (TypeError, ValueError) as error:
         raise RunDirError(f"{run_dir}: {paths.config.name} is not a valid TrainConfig: {error}") from error

@@ -67,7 +67,7 @@ def initialise_from(model: BaseAlgorithm, module: CuriosityModule | None, config
     assert config.init_from is not None
     source = resolve_checkpoint(config.init_from)
     source_values = read_checkpoint_state(source).config or read_run_config(source.parent.parent).to_dict()
-    source_config = TrainConfig.from_dict(source_values)
+    source_config = TrainConfig.from_saved(source_values)
     if source_config.algo != config.algo:
         raise ValueError(f"init_from {config.init_from} trained a {source_config.algo} policy, not {config.algo}")
     model.set_parameters(str(source / MODEL_FILE), exact_match=True, device=model.device)

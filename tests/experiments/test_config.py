@@ -120,3 +120,15 @@ def test_remedy_fields_are_checked_and_refused_without_curiosity():
     with pytest.raises(ValueError, match="normalize_features set the curiosity module"):
         TrainConfig(method="none", normalize_features=True)
     assert TrainConfig(method="none", timeout_as_terminal=True).timeout_as_terminal  # the agent's, not the module's
+
+
+def test_a_config_saved_before_the_remedy_fields_reads_back_as_it_was_trained(tmp_path):
+    from sb3_ar4e.experiments.config import ADDED_FIELDS
+
+    old = {k: v for k, v in TrainConfig(method="ar4e", setting="sparse").to_dict().items() if k not in ADDED_FIELDS}
+    config = TrainConfig.from_saved(old)
+    for name, value in ADDED_FIELDS.items():
+        assert getattr(config, name) == value, name
+    # a saved config keeps its own values, and a new run takes today's defaults
+    assert TrainConfig.from_saved({**old, "episodic_novelty": "frame"}).episodic_novelty == "frame"
+    assert TrainConfig.from_dict(old).to_dict() == TrainConfig(method="ar4e", setting="sparse").to_dict()

@@ -68,7 +68,7 @@ def unpack_bundle(bundle: str | os.PathLike, run_dir: str | os.PathLike) -> Path
     if (target / STATE_FILE).is_file():
         return target
     if not paths.config.is_file() and state.config is not None:
-        write_run_config(paths.root, TrainConfig.from_dict(state.config))
+        write_run_config(paths.root, TrainConfig.from_saved(state.config))
     episodes = bundle / BUNDLE_EPISODES
     have = paths.episodes.stat().st_size if paths.episodes.is_file() else 0
     if episodes.is_file() and have < state.episodes_bytes:

@@ -139,7 +139,7 @@ class StudySpec:
         """:param text: what :meth:`to_json` wrote
         :return: the spec"""
         values = json.loads(text)
-        values["configs"] = [TrainConfig.from_dict(config) for config in values["configs"]]
+        values["configs"] = [TrainConfig.from_saved(config) for config in values["configs"]]
         return cls(**values)
 
 

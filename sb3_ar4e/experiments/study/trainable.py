@@ -83,7 +83,7 @@ def run_trial(params: dict[str, Any], *, study_dir: str, cells: dict[str, dict[s
     :param interval: env steps between two Tune reports
     """
     name = params["run"]
-    config = TrainConfig.from_dict(cells[name])
+    config = TrainConfig.from_saved(cells[name])
     run_dir = StudyPaths(Path(study_dir)).run(name)
     resume = prepare_run(run_dir, tune.get_checkpoint())
     reporter = TuneReporter(run_dir, interval)
