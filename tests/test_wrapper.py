@@ -177,7 +177,7 @@ def test_episodic_novelty_divides_a_revisited_states_reward_by_the_root_of_its_v
     plain = AR4ERewardWrapper(make_venv(), module)
     counted = AR4ERewardWrapper(make_venv(), module, episodic_novelty="frame")
     # Every frame of a scripted env is uniform grey, so the coarse frame code repeats within an episode only
-    # where the grey levels fall into one bucket: codes 0..31 share the first of 8 levels.
+    # where the grey levels fall into one bucket: codes 0..63 share the first of 4 levels.
     plain_steps, counted_steps = run(plain, 2), run(counted, 2)
     for (_, _, _, _, plain_infos), (_, _, _, _, counted_infos), visits in zip(
         plain_steps, counted_steps, (1, 2), strict=True

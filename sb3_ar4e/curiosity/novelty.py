@@ -3,8 +3,14 @@
 In the manner of RIDE (Raileanu & Rocktaeschel 2020), which divides its reward by the square root of a
 state's visit count in the current episode, so that going back and forth where the agent already stands
 (turning left and right in place: the failure the AR4E paper names in its section VI) stops paying.
-States are counted by a coarse code: a SimHash of the curiosity module's phi (Charikar 2002; Tang et al.
-2017), or a downsampled, quantised frame (Go-Explore's cells).
+States are counted by a coarse code: a downsampled, quantised frame (Go-Explore's cells), or a SimHash of the
+curiosity module's phi (Charikar 2002; Tang et al. 2017).
+
+Measured on sparse MyWayHome over 300 steps (an untrained AR4E module), distinct codes per policy:
+turning in place / random / mostly forward: frame 4x4 at 4 levels 8 / 37 / 56 (the default: a spin revisits
+its few views); frame 6x6 at 8 levels 95 / 116 / 169 (too fine to tell a spin); phi 16 bits 2 / 3 / 3 (an
+untrained phi points one way for every frame, so every state shares a code); phi centred on its mean, 16 bits
+100 / 188 / 160.
 """
 
 from __future__ import annotations
@@ -14,16 +20,16 @@ from collections import Counter
 import cv2
 import numpy as np
 
-#: How a state is coded: ``"phi"`` (SimHash of the module's features) or ``"frame"`` (a coarse image).
-NOVELTY_CODES: tuple[str, ...] = ("phi", "frame")
+#: How a state is coded: ``"frame"`` (a coarse image) or ``"phi"`` (SimHash of the module's features).
+NOVELTY_CODES: tuple[str, ...] = ("frame", "phi")
 
 
 class EpisodicNovelty:
     """Counts coarse state codes per env within the current episode and gives each transition the factor
     ``1 / sqrt(n)``, n the visits of its next state's code so far (itself included, so a first visit gets 1).
 
-    :param code: ``"phi"``: the sign pattern of ``bits`` random projections of phi(s_t+1); ``"frame"``: the
-        frame downsampled to ``frame_size`` (INTER_AREA) and quantised to ``levels`` grey levels
+    :param code: ``"frame"``: the frame downsampled to ``frame_size`` (INTER_AREA) and quantised to ``levels``
+        grey levels; ``"phi"``: the sign pattern of ``bits`` random projections of phi(s_t+1)
     :param bits: SimHash bits of the ``"phi"`` code (2**bits possible codes)
     :param frame_size: (height, width) of the ``"frame"`` code
     :param levels: grey levels of the ``"frame"`` code
@@ -32,10 +38,10 @@ class EpisodicNovelty:
 
     def __init__(
         self,
-        code: str = "phi",
+        code: str = "frame",
         bits: int = 16,
-        frame_size: tuple[int, int] = (6, 6),
-        levels: int = 8,
+        frame_size: tuple[int, int] = (4, 4),
+        levels: int = 4,
         seed: int = 0,
     ) -> None:
         if code not in NOVELTY_CODES:

@@ -46,7 +46,7 @@ def test_frame_codes_ignore_small_pixel_noise_and_tell_different_scenes_apart():
 
 
 def test_bad_arguments_are_named():
-    with pytest.raises(ValueError, match="phi"):
+    with pytest.raises(ValueError, match="'frame', 'phi'"):
         EpisodicNovelty("pixels")
     with pytest.raises(ValueError, match="bits"):
         EpisodicNovelty(bits=0)
