@@ -103,6 +103,17 @@ CHOICES: dict[str, tuple[Any, ...]] = {
 }
 
 
+def _check_numbers(config: Any) -> None:
+    """Refuse a non-number in a numeric field (e.g. ``--set learning_rate=abc``) before SB3 gets it."""
+    for item in dataclasses.fields(config):
+        value, kinds = getattr(config, item.name), str(item.type).replace(" ", "").split("|")
+        if value is None and "None" in kinds:
+            continue
+        numeric = (int,) if kinds[0] == "int" else (int, float) if kinds[0] == "float" else None
+        if numeric and (isinstance(value, bool) or not isinstance(value, numeric)):
+            raise ValueError(f"{item.name} must be {'an int' if kinds[0] == 'int' else 'a number'}, got {value!r}")
+
+
 def _short(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else json.dumps(value) if isinstance(value, dict) else str(value)
 
@@ -242,6 +253,7 @@ class TrainConfig:
     logdir: str = "runs"
 
     def __post_init__(self) -> None:
+        _check_numbers(self)
         self.method = _choice(self.method, METHODS, "method")
         self.algo = _choice(self.algo, ALGORITHMS, "algorithm")
         self.task = _choice(self.task, TASKS, "task")

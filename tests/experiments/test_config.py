@@ -132,3 +132,10 @@ def test_a_config_saved_before_the_remedy_fields_reads_back_as_it_was_trained(tm
     # a saved config keeps its own values, and a new run takes today's defaults
     assert TrainConfig.from_saved({**old, "episodic_novelty": "frame"}).episodic_novelty == "frame"
     assert TrainConfig.from_dict(old).to_dict() == TrainConfig(method="ar4e", setting="sparse").to_dict()
+
+
+def test_a_non_number_in_a_numeric_field_is_named():
+    with pytest.raises(ValueError, match="learning_rate must be a number, got 'abc'"):
+        TrainConfig(learning_rate="abc")
+    with pytest.raises(ValueError, match="n_envs must be an int"):
+        TrainConfig(n_envs=2.5)
