@@ -110,7 +110,11 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--beta", type=float, help="forward vs inverse loss weight (default: AR4E 0.4, ICM 0.2)")
     how = parser.add_argument_group("budget and bookkeeping")
     how.add_argument(
-        "--timesteps", type=int, dest="total_timesteps", metavar="N", help=f"env steps {_default('total_timesteps')}"
+        "--timesteps",
+        type=int,
+        dest="total_timesteps",
+        metavar="N",
+        help=f"total env steps of the run, a resume's included {_default('total_timesteps')}",
     )
     how.add_argument("--n-envs", type=int, metavar="N", help=f"envs stepped together {_default('n_envs')}")
     how.add_argument("--seed", type=int, metavar="N", help=f"seed of networks, actions and envs {_default('seed')}")

@@ -161,6 +161,11 @@ def train(
     start = _checkpoint_to_resume(config, paths, resume)
     th.set_num_threads(config.torch_threads)
     state = read_checkpoint_state(start) if start is not None else None
+    if state is not None and config.total_timesteps < state.num_timesteps:
+        raise ValueError(
+            f"{paths.root} is at step {state.num_timesteps:,}; total_timesteps (--timesteps) is the run's total, "
+            f"not more steps: give at least {state.num_timesteps:,} to resume it"
+        )
     env_seed = config.seed if state is None else resume_seed(config.seed, state.num_timesteps)
     venv = make_env(config, seed=env_seed)
     env = venv

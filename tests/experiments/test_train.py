@@ -305,3 +305,10 @@ def test_the_maze_task_trains_and_evaluates_like_mywayhome(tmp_path):
     result = evaluate_run(run_dir, n_episodes=2, n_envs=2)
     assert result.setting is None and len(result.successes) == 2
     assert (run_dir / "evaluation-maze-stochastic.json").is_file()
+
+
+def test_a_resume_below_the_runs_step_is_refused_and_changes_nothing(trained_run):
+    before = (trained_run / "config.json").read_text()
+    with pytest.raises(ValueError, match="is at step 120.*give at least 120"):
+        train(tiny_config(trained_run.parent, total_timesteps=40), trained_run, resume=True, progress="none")
+    assert (trained_run / "config.json").read_text() == before
