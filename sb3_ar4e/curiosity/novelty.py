@@ -6,11 +6,10 @@ state's visit count in the current episode, so that going back and forth where t
 States are counted by a coarse code: a downsampled, quantised frame (Go-Explore's cells), or a SimHash of the
 curiosity module's phi (Charikar 2002; Tang et al. 2017).
 
-Measured on sparse MyWayHome over 300 steps (an untrained AR4E module), distinct codes per policy:
-turning in place / random / mostly forward: frame 4x4 at 4 levels 8 / 37 / 56 (the default: a spin revisits
-its few views); frame 6x6 at 8 levels 95 / 116 / 169 (too fine to tell a spin); phi 16 bits 2 / 3 / 3 (an
-untrained phi points one way for every frame, so every state shares a code); phi centred on its mean, 16 bits
-100 / 188 / 160.
+Measured on sparse MyWayHome (``docs/results/probes/episodic_codes.py``, 300 steps, an untrained AR4E
+module), distinct codes for an agent turning in place / a random one / a mostly-forward one: frame 4x4 at 4
+levels (the default) 8 / 91 / 67, so a spin revisits its few views; frame 6x6 at 8 levels 95 / 182 / 133, too
+fine to tell a spin; phi, 16 bits 2 / 4 / 3: an untrained phi points one way for every frame.
 """
 
 from __future__ import annotations

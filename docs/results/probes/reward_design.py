@@ -42,10 +42,14 @@ def main() -> None:
     forward = actions[held_out] == names.index("MOVE_FORWARD")
     turns = np.isin(actions[held_out], [names.index("TURN_LEFT"), names.index("TURN_RIGHT")])
     space = spaces.Box(0, 255, (1, 42, 42), np.uint8)
-    print(f"{len(actions)} transitions, action counts {dict(zip(names, np.bincount(actions, minlength=4)))}")
+    print(
+        f"{len(actions)} transitions, action counts {dict(zip(names, np.bincount(actions, minlength=4), strict=True))}"
+    )
     for name, kwargs in DESIGNS.items():
         th.manual_seed(0)
-        module = AR4EModule(space, spaces.Discrete(4), noop_action=3, learning_rate=args.learning_rate, eta=1.0, **kwargs)
+        module = AR4EModule(
+            space, spaces.Discrete(4), noop_action=3, learning_rate=args.learning_rate, eta=1.0, **kwargs
+        )
         start, marks = time.time(), []
         for update in range(args.updates + 1):
             if update % 200 == 0:

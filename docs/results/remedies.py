@@ -1,0 +1,135 @@
+"""The reward-remedy screen of docs/results.md: per 50k steps, the share of turns, map cells per episode, r_i of a
+turn over r_i of a forward move, and success, for the runs kept under docs/results/remedies/.
+
+    python docs/results/remedies.py collect RUN_DIR ...   # keep config.json, episodes.csv, summary.json (50k windows)
+    python docs/results/remedies.py table                 # the markdown table of docs/results.md
+    python docs/results/remedies.py figure                # docs/results/remedies.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+from matplotlib.figure import Figure
+
+from sb3_ar4e.experiments import read_run_config
+from sb3_ar4e.experiments.summary import write_summary
+
+HERE = Path(__file__).resolve().parent / "remedies"
+WINDOW = 50_000
+#: A random agent's map cells per episode (docs/results.md) on each task.
+RANDOM_CELLS = {"sparse": 10.5, "maze": 16.1}
+
+
+def collect(run_dir: Path) -> Path:
+    """Keep a run's small files, with a summary.json of 50k-step windows.
+
+    :param run_dir: a finished run directory
+    :return: the folder written
+    """
+    write_summary(run_dir, WINDOW)
+    out = HERE / run_dir.name
+    out.mkdir(parents=True, exist_ok=True)
+    for name in ("config.json", "episodes.csv", "summary.json"):
+        shutil.copy2(run_dir / name, out / name)
+    return out
+
+
+def windows(run: Path) -> list[dict]:
+    """:param run: a kept run
+    :return: its summary windows with the derived ``turn_share`` and ``turn_over_forward``"""
+    rows = json.loads((run / "summary.json").read_text())["windows"]
+    for row in rows:
+        shares = [row.get(f"rollout/action_share/{name}") for name in ("TURN_LEFT", "TURN_RIGHT")]
+        row["turn_share"] = sum(shares) if None not in shares else None
+        turn = row.get("curiosity/intrinsic_reward_by_action/TURN_LEFT")
+        forward = row.get("curiosity/intrinsic_reward_by_action/MOVE_FORWARD")
+        row["turn_over_forward"] = turn / forward if turn is not None and forward else None
+    return rows
+
+
+def task(run: Path) -> str:
+    """:param run: a kept run
+    :return: ``maze`` or the MyWayHome setting"""
+    config = read_run_config(run)
+    return "maze" if config.task == "maze" else config.setting
+
+
+def _cell(value: float | None, digits: int = 2) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
+def table() -> str:
+    """:return: one markdown row per run and 100k steps"""
+    lines = [
+        "| run | task | steps | success | cells / ep (x random) | turns | r_i turn / forward | r_i per step "
+        "| inverse acc. |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for run in sorted(HERE.iterdir()):
+        where = task(run)
+        for row in windows(run):
+            if row["until_step"] % 100_000:
+                continue
+            cells = row["cells_per_episode"]
+            ratio = f"{cells:.1f} ({cells / RANDOM_CELLS[where]:.2f})" if cells is not None else "-"
+            lines.append(
+                f"| {run.name} | {where} | {row['until_step'] // 1000}k | {_cell(row['success'], 3)} | {ratio} | "
+                f"{_cell(row['turn_share'])} | {_cell(row['turn_over_forward'])} | "
+                f"{_cell(row.get('curiosity/intrinsic_reward_mean'), 4)} | "
+                f"{_cell(row.get('curiosity/inverse_accuracy'))} |"
+            )
+    return "\n".join(lines)
+
+
+def figure(path: Path) -> Path:
+    """Turn share, cells per episode over a random agent's and r_i turn/forward against steps, a line per run.
+
+    :param path: the PNG to write
+    :return: ``path``
+    """
+    panels = (
+        ("turn_share", "share of turns"),
+        ("cells_ratio", "map cells per episode / random agent's"),
+        ("turn_over_forward", "r_i of a turn / of a forward move"),
+    )
+    fig = Figure(figsize=(15, 4.2), layout="constrained")
+    axes = fig.subplots(1, len(panels))
+    for run in sorted(HERE.iterdir()):
+        rows = windows(run)
+        for row in rows:
+            cells = row["cells_per_episode"]
+            row["cells_ratio"] = cells / RANDOM_CELLS[task(run)] if cells is not None else None
+        for ax, (key, title) in zip(axes, panels, strict=True):
+            points = [(row["until_step"] / 1e3, row[key]) for row in rows if row.get(key) is not None]
+            if points:
+                ax.plot(*zip(*points, strict=True), marker="o", markersize=3, label=run.name)
+            ax.set_title(title)
+            ax.set_xlabel("env steps (k)")
+    axes[0].axhline(0.6, color="grey", linestyle=":", linewidth=1)
+    axes[1].axhline(1.5, color="grey", linestyle=":", linewidth=1)
+    axes[2].axhline(1.0, color="grey", linestyle=":", linewidth=1)
+    axes[0].legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("command", choices=("collect", "table", "figure"))
+    parser.add_argument("runs", nargs="*", type=Path)
+    args = parser.parse_args()
+    if args.command == "collect":
+        for run in args.runs:
+            print(collect(run))
+    elif args.command == "table":
+        print(table())
+    else:
+        print(figure(HERE.parent / "remedies.png"))
+
+
+if __name__ == "__main__":
+    main()
