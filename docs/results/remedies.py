@@ -21,7 +21,7 @@ from sb3_ar4e.experiments.summary import write_summary
 HERE = Path(__file__).resolve().parent / "remedies"
 WINDOW = 50_000
 #: A random agent's map cells per episode (docs/results.md) on each task.
-RANDOM_CELLS = {"sparse": 10.5, "maze": 16.1}
+RANDOM_CELLS = {"dense": 11.0, "sparse": 10.5, "maze": 16.1}
 
 
 def collect(run_dir: Path) -> Path:
