@@ -26,6 +26,9 @@ METHOD_DEFAULTS: dict[str, dict[str, float]] = {
     "ar4e": {"beta": 0.4, "eta": 10.0, "eta_finetune": 1.0},
     "icm": {"beta": 0.2, "eta": 0.01, "eta_finetune": 0.01},
 }
+#: eta of a normalised reward (``normalize_reward`` set): the mean r_i per step, against +1 at the goal; a
+#: tenth of it when fine-tuning, as the paper's eta goes from 10 to 1.
+NORMALIZED_ETA = 0.01
 
 #: Fields a resumed run may change: they alter how long or where it runs, not what it learns.
 RESUMABLE_FIELDS: frozenset[str] = frozenset(
@@ -139,8 +142,11 @@ def canonical_loss_row(losses: str) -> str:
 @dataclass
 class TrainConfig:
     """One training run. Defaults are the paper's (Oh & Cavallaro, V.A-V.B; A3C's reference for the agent)
-    except the budget and worker count, which fit a laptop (the paper trains 20M steps with 16 workers), and the
-    curiosity module's learning rate, which a budget that small needs higher.
+    except the budget and worker count, which fit a laptop (the paper trains 20M steps with 16 workers), the
+    curiosity module's learning rate, which a budget that small needs higher, and the reward remedies that
+    measured best here (docs/results.md: the paper's reward taught the agent to turn in place):
+    ``normalize_features="reward"``, ``normalize_reward="action"`` with eta 0.01, ``episodic_novelty="frame"``,
+    ``timeout_as_terminal=True`` and ``adam_eps=1e-8``. :data:`PRESETS` ``"paper"`` restores the paper's values.
 
     :param method: ``"ar4e"``, ``"icm"`` or ``"none"`` (no curiosity: the paper's A3C row)
     :param setting: MyWayHome reward setting, ``"dense"``, ``"sparse"`` or ``"very_sparse"``
@@ -157,8 +163,8 @@ class TrainConfig:
     :param intrinsic_only: reward the agent with r_i only (Table II's self-supervised pre-training)
     :param init_from: a run directory or checkpoint to start the policy and curiosity module from (Table II's
         fine-tuning)
-    :param eta: intrinsic reward scale; None: the method's paper value (AR4E 10, or 1 with ``init_from``;
-        ICM 0.01)
+    :param eta: intrinsic reward scale; None: with ``normalize_reward`` :data:`NORMALIZED_ETA` (0.01, the mean
+        r_i per step), else the method's paper value (AR4E 10, or 1 with ``init_from``; ICM 0.01)
     :param beta: forward vs inverse loss weight; None: the method's value (AR4E 0.4, ICM 0.2)
     :param triplet_gamma: AR4E's gamma, the weight of the triplet loss L_F2 in L_F (paper: 1.0)
     :param margin: AR4E's triplet margin m (paper: 3e-5)
@@ -168,21 +174,22 @@ class TrainConfig:
     :param curiosity_epochs: passes of the module over each rollout
     :param curiosity_batch_size: transitions per module update; None: the whole rollout in one step
     :param normalize_features: L2-normalise phi and the prediction: True in the module's losses and reward,
-        ``"reward"`` in the reward only (paper: False; its V.E names normalising as the remedy for rewards that
-        measure the features' size)
+        ``"reward"`` (default) in the reward only, False (paper) nowhere. Measured: unnormalised, ||phi||^2 grew
+        40-fold in 600 updates and r_i with it; normalised in the losses too, phi collapsed (r_i 1e-7)
     :param feature_reduction: ``"sum"`` or ``"mean"`` of the squared feature error; None: the module's default
         (AR4E mean, ICM sum)
-    :param normalize_reward: None (paper), ``"reward"``, ``"return"`` or ``"action"``: divide the error by the
-        running std of r_i or of the discounted intrinsic return, or by the running mean error of the action
-        taken; eta then scales the normalised reward
-    :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"``: multiply r_i by 1 / sqrt(visits of
-        s_t+1's coarse code in the episode) (RIDE's episodic count)
+    :param normalize_reward: None (paper), ``"reward"``, ``"return"`` or ``"action"`` (default): divide the error
+        by the running std of r_i or of the discounted intrinsic return, or by the running mean error of the
+        action taken; eta then scales the normalised reward. Measured: a turn's error is about 1.6-2x a forward
+        move's, and only ``"action"`` stopped the agent turning more than 60% of the time
+    :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"`` (default): multiply r_i by 1 / sqrt(visits
+        of s_t+1's coarse code in the episode) (RIDE's episodic count)
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
     :param share_features: the paper's agent (V.A): the policy reads phi(s_t) = f(s_t, no action) from AR4E's
         forward model, and the policy gradient trains it along with the module's losses; False gives the policy a
         universe-head CNN of its own, as ICM's reference does
-    :param timeout_as_terminal: do not bootstrap the value at a timeout (the ICM reference's A3C); False
-        bootstraps it as SB3 does
+    :param timeout_as_terminal: do not bootstrap the value at a timeout (default, the ICM reference's A3C);
+        False bootstraps it as SB3 does
     :param curiosity_kwargs: further keyword arguments of the module class (e.g. ``reward_clip``)
     :param wrapper_kwargs: further keyword arguments of :class:`~sb3_ar4e.AR4ERewardWrapper` (e.g.
         ``episodic_novelty``, ``total_reward_clip``, ``truncation_as_terminal``)
@@ -193,7 +200,9 @@ class TrainConfig:
     :param ent_coef: entropy coefficient (A3C: 0.01)
     :param vf_coef: value loss coefficient (A3C: 0.5)
     :param max_grad_norm: gradient norm clip (A3C: 40)
-    :param adam_eps: epsilon of the policy's Adam; None: SB3's 1e-5
+    :param adam_eps: epsilon of the policy's Adam (default 1e-8, TensorFlow's, which A3C's reference used);
+        None: SB3's 1e-5, which is larger than the square root of the policy head's gradient moments here
+        (measured: 2e-7) and so damped its updates about 50-fold
     :param lstm_hidden_size: LSTM units of the recurrent policies (paper: 256)
     :param algo_kwargs: further keyword arguments of the algorithm class (e.g. PPO's ``n_epochs``)
     :param env_kwargs: keyword arguments of ``MyWayHomeEnv`` (defaults: action repeat 4, 2100-tic episodes)
@@ -224,13 +233,13 @@ class TrainConfig:
     curiosity_learning_rate: float = 1e-3
     curiosity_epochs: int = 1
     curiosity_batch_size: int | None = None
-    normalize_features: bool | str = False
+    normalize_features: bool | str = "reward"
     feature_reduction: str | None = None
-    normalize_reward: str | None = None
-    episodic_novelty: str | None = None
+    normalize_reward: str | None = "action"
+    episodic_novelty: str | None = "frame"
     total_reward_clip: float | None = None
     share_features: bool = False
-    timeout_as_terminal: bool = False
+    timeout_as_terminal: bool = True
     curiosity_kwargs: dict[str, Any] = field(default_factory=dict)
     wrapper_kwargs: dict[str, Any] = field(default_factory=dict)
     learning_rate: float = 1e-4
@@ -240,7 +249,7 @@ class TrainConfig:
     ent_coef: float = 0.01
     vf_coef: float = 0.5
     max_grad_norm: float = 40.0
-    adam_eps: float | None = None
+    adam_eps: float | None = 1e-8
     lstm_hidden_size: int = 256
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -292,14 +301,20 @@ class TrainConfig:
         return self.method != "none"
 
     def resolved(self) -> TrainConfig:
-        """A copy with ``eta`` and ``beta`` filled in from the method's paper values.
+        """A copy with ``eta`` and ``beta`` filled in: the method's paper values, or :data:`NORMALIZED_ETA` for
+        a normalised reward.
 
         :return: the copy (this config is unchanged)
         """
         if not self.curiosity:
             return dataclasses.replace(self)
         defaults = METHOD_DEFAULTS[self.method]
-        eta = self.eta if self.eta is not None else defaults["eta_finetune" if self.init_from else "eta"]
+        if self.eta is not None:
+            eta = self.eta
+        elif self.normalize_reward:
+            eta = NORMALIZED_ETA / (10.0 if self.init_from else 1.0)
+        else:
+            eta = defaults["eta_finetune" if self.init_from else "eta"]
         beta = self.beta if self.beta is not None else defaults["beta"]
         return dataclasses.replace(self, eta=float(eta), beta=float(beta))
 

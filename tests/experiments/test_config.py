@@ -5,19 +5,26 @@ from __future__ import annotations
 import pytest
 
 from sb3_ar4e.experiments import ConfigMismatchError, TrainConfig
-from sb3_ar4e.experiments.config import distinguishing_labels
+from sb3_ar4e.experiments.config import distinguishing_labels, preset_values
 from sb3_ar4e.experiments.run_dir import RunDirError, read_run_config, write_run_config
 
 
-def test_defaults_are_the_papers_values():
+def test_defaults_are_the_papers_values_but_the_measured_remedies():
     ar4e = TrainConfig(method="ar4e").resolved()
-    assert (ar4e.eta, ar4e.beta, ar4e.triplet_gamma, ar4e.margin) == (10.0, 0.4, 1.0, 3e-5)
+    assert (ar4e.beta, ar4e.triplet_gamma, ar4e.margin) == (0.4, 1.0, 3e-5)
+    # the remedies that measured best (docs/results.md), eta then the scale of the normalised reward
+    assert (ar4e.normalize_features, ar4e.normalize_reward, ar4e.episodic_novelty) == ("reward", "action", "frame")
+    assert ar4e.timeout_as_terminal and ar4e.adam_eps == 1e-8 and ar4e.eta == 0.01
+    paper = TrainConfig(method="ar4e", **preset_values("paper")).resolved()
+    assert paper.eta == 10.0 and paper.curiosity_learning_rate == 1e-4 and paper.share_features
     assert (ar4e.learning_rate, ar4e.lstm_hidden_size) == (1e-4, 256)
     assert ar4e.curiosity_learning_rate == 1e-3  # not the paper's 1e-4: see docs/results.md
     assert (ar4e.n_steps, ar4e.gamma, ar4e.gae_lambda, ar4e.ent_coef, ar4e.max_grad_norm) == (20, 0.99, 1.0, 0.01, 40)
-    icm = TrainConfig(method="icm").resolved()
+    icm = TrainConfig(method="icm", normalize_reward=None).resolved()
     assert (icm.eta, icm.beta) == (0.01, 0.2)
-    assert TrainConfig(method="ar4e", init_from="runs/pre").resolved().eta == 1.0  # Table II fine-tuning
+    paper_finetune = TrainConfig(method="ar4e", init_from="runs/pre", **preset_values("paper")).resolved()
+    assert paper_finetune.eta == 1.0  # Table II fine-tuning
+    assert TrainConfig(method="ar4e", init_from="runs/pre").resolved().eta == 0.001  # a tenth, as 10 -> 1
     assert TrainConfig(method="ar4e", eta=3.0, init_from="runs/pre").resolved().eta == 3.0
 
 
@@ -82,7 +89,7 @@ def test_unreadable_run_directories_are_named(tmp_path):
 
 def test_label_names_changed_hyperparameters_so_curves_never_merge_them():
     assert TrainConfig(method="ar4e", seed=3, total_timesteps=10**6, logdir="elsewhere").label() == "AR4E"
-    assert TrainConfig(method="ar4e", eta=10.0).label() == "AR4E"  # the paper's value, spelled out
+    assert TrainConfig(method="ar4e", eta=0.01).label() == "AR4E"  # the default value, spelled out
     changed = TrainConfig(method="icm", eta=0.1, learning_rate=7e-4)
     assert changed.changed_hyperparameters() == {"eta": 0.1, "learning_rate": 7e-4}
     assert changed.label() == "ICM (eta=0.1, learning_rate=0.0007)"
