@@ -277,7 +277,7 @@ class TrainConfig:
         if self.method == "none" and (self.eta is not None or self.beta is not None):
             raise ValueError("eta and beta set the curiosity module; method 'none' has none")
         if self.method == "none":
-            curious = [name for name in sorted(CURIOSITY_FIELDS) if getattr(self, name) != _FIELD_DEFAULTS[name]]
+            curious = [name for name in sorted(CURIOSITY_FIELDS) if getattr(self, name) not in _neutral_values(name)]
             if curious:
                 raise ValueError(f"{', '.join(curious)} set the curiosity module; method 'none' has none")
         for name, valid in CHOICES.items():
@@ -478,6 +478,16 @@ def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
     values = dict(PRESETS[name])
     if _choice(method, METHODS, "method") == "none":
         values = {key: value for key, value in values.items() if key not in CURIOSITY_FIELDS}
+    return values
+
+
+def _neutral_values(name: str) -> list[Any]:
+    """Values of a curiosity field that a run without curiosity may hold: today's default, the paper's, and
+    the value of runs saved before the field existed."""
+    values = [_FIELD_DEFAULTS[name]]
+    for source in (ADDED_FIELDS, PRESETS["paper"]):
+        if name in source:
+            values.append(source[name])
     return values
 
 

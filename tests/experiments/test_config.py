@@ -146,3 +146,9 @@ def test_a_non_number_in_a_numeric_field_is_named():
         TrainConfig(learning_rate="abc")
     with pytest.raises(ValueError, match="n_envs must be an int"):
         TrainConfig(n_envs=2.5)
+
+
+def test_a_run_without_curiosity_saved_with_the_papers_values_still_reads_back(tmp_path):
+    saved = TrainConfig(method="none").to_dict()
+    saved.update(normalize_features=False, normalize_reward=None, episodic_novelty=None)  # as before the defaults
+    assert TrainConfig.from_saved(saved).normalize_features is False
