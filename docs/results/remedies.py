@@ -62,14 +62,15 @@ def _cell(value: float | None, digits: int = 2) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
-def table() -> str:
-    """:return: one markdown row per run and 100k steps"""
+def table(prefix: str = "") -> str:
+    """:param prefix: only the runs whose name starts with it
+    :return: one markdown row per run and 100k steps"""
     lines = [
         "| run | task | steps | success | cells / ep (x random) | turns | r_i turn / forward | r_i per step "
         "| inverse acc. |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for run in sorted(HERE.iterdir()):
+    for run in sorted(r for r in HERE.iterdir() if r.name.startswith(prefix)):
         where = task(run)
         for row in windows(run):
             if row["until_step"] % 100_000:
@@ -98,7 +99,7 @@ def figure(path: Path) -> Path:
     )
     fig = Figure(figsize=(15, 4.2), layout="constrained")
     axes = fig.subplots(1, len(panels))
-    for run in sorted(HERE.iterdir()):
+    for run in sorted(r for r in HERE.iterdir() if r.name.startswith("ar4e")):
         rows = windows(run)
         for row in rows:
             cells = row["cells_per_episode"]
@@ -121,12 +122,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("command", choices=("collect", "table", "figure"))
     parser.add_argument("runs", nargs="*", type=Path)
+    parser.add_argument("--prefix", default="", help="table: only runs whose name starts with it")
     args = parser.parse_args()
     if args.command == "collect":
         for run in args.runs:
             print(collect(run))
     elif args.command == "table":
-        print(table())
+        print(table(args.prefix))
     else:
         print(figure(HERE.parent / "remedies.png"))
 
