@@ -221,14 +221,14 @@ def test_a_run_directory_is_not_overwritten(trained_run):
         train(tiny_config(trained_run.parent), trained_run)
 
 
-def test_pretrain_then_finetune_starts_from_the_pretrained_weights_with_eta_1(tmp_path):
+def test_pretrain_then_finetune_starts_from_the_pretrained_weights_with_a_tenth_of_eta(tmp_path):
     pretrained = train(tiny_config(tmp_path, intrinsic_only=True, total_timesteps=40), progress="none")
     episodes = read_episodes(pretrained / "episodes.csv")
     capture = CaptureAtStart()
     config = tiny_config(tmp_path, setting="sparse", init_from=str(pretrained), total_timesteps=40)
     finetuned = train(config, progress="none", callbacks=[capture])
     assert finetuned.name == "ar4e-finetune-sparse-s0" and len(episodes["step"]) == 0
-    assert capture.eta == 1.0
+    assert capture.eta == pytest.approx(0.001)  # the normalised reward's 0.01 / 10, as the paper's 10 -> 1
     source = latest_checkpoint(pretrained)
     assert_same_tensors(capture.module, CuriosityModule.load(source / MODULE_FILE, device="cpu").state_dict())
     assert_same_tensors(capture.policy, algorithm_class("recurrent_a2c").load(source / MODEL_FILE).policy.state_dict())
