@@ -14,11 +14,11 @@ parser.add_argument("--timesteps", type=int, default=10_000, help="fine-tuning (
 parser.add_argument("--logdir", default="runs")
 args = parser.parse_args()
 
-# 1. Self-supervised pre-training: the agent sees r_i only (eta 10), no extrinsic reward.
+# 1. Self-supervised pre-training: the agent sees r_i only, no extrinsic reward.
 pretrained = train(
     TrainConfig(setting="sparse", intrinsic_only=True, total_timesteps=args.pretrain_steps, logdir=args.logdir)
 )
-# 2. Fine-tuning from the pre-trained policy and module; eta defaults to 1 with init_from, as in the paper.
+# 2. Fine-tuning from the pre-trained policy and module; eta defaults to a tenth with init_from (paper: 10 -> 1).
 finetuned = train(
     TrainConfig(setting="sparse", init_from=str(pretrained), total_timesteps=args.timesteps, logdir=args.logdir)
 )

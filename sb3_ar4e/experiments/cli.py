@@ -105,7 +105,10 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument("--intrinsic-only", action="store_true", default=None, help="reward r_i only (pre-training)")
     what.add_argument("--init-from", metavar="RUN", help="start from a run's latest checkpoint (fine-tuning)")
     what.add_argument(
-        "--eta", type=float, help="intrinsic reward scale (default: AR4E 10, 1 with --init-from; ICM 0.01)"
+        "--eta",
+        type=float,
+        help="intrinsic reward scale (default: 0.01 for a normalised reward, a tenth with --init-from; "
+        "with --preset paper AR4E 10, 1 with --init-from; ICM 0.01)",
     )
     what.add_argument("--beta", type=float, help="forward vs inverse loss weight (default: AR4E 0.4, ICM 0.2)")
     how = parser.add_argument_group("budget and bookkeeping")
