@@ -157,6 +157,11 @@ def train(
     :return: the run directory
     """
     config = config.resolved()
+    if str(config.device).startswith("cuda") and not th.cuda.is_available():
+        raise ValueError(
+            f"device={config.device!r}, but torch sees no CUDA GPU here (torch.cuda.is_available() is False); "
+            "use device 'cpu' or 'auto'"
+        )
     paths = RunPaths.of(run_dir if run_dir is not None else default_run_dir(config))
     start = _checkpoint_to_resume(config, paths, resume)
     th.set_num_threads(config.torch_threads)

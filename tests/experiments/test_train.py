@@ -312,3 +312,11 @@ def test_a_resume_below_the_runs_step_is_refused_and_changes_nothing(trained_run
     with pytest.raises(ValueError, match="is at step 120.*give at least 120"):
         train(tiny_config(trained_run.parent, total_timesteps=40), trained_run, resume=True, progress="none")
     assert (trained_run / "config.json").read_text() == before
+
+
+@pytest.mark.skipif(th.cuda.is_available(), reason="checks the message of a machine without a CUDA GPU")
+def test_device_cuda_without_a_gpu_is_refused_before_the_run_exists(tmp_path):
+    config = tiny_config(tmp_path, device="cuda")
+    with pytest.raises(ValueError, match="no CUDA GPU"):
+        train(config, progress="none")
+    assert not (tmp_path / config.run_name()).exists()
