@@ -10,6 +10,7 @@ import pytest
 
 from sb3_ar4e.experiments import RunDirError, plot_arm_responses, plot_learning_curves, plot_runs
 from sb3_ar4e.experiments.plotting.curves import on_grid, rolling_mean
+from sb3_ar4e.experiments.run_dir import read_run_config, write_run_config
 from tests.experiments.conftest import make_synthetic_run
 
 TAB_COLOURS = {"ar4e": (214, 39, 40), "icm": (31, 119, 180), "none": (44, 160, 44)}
@@ -63,3 +64,21 @@ def test_unreadable_run_directories_are_named(tmp_path):
         plot_runs([tmp_path / "missing-run"], tmp_path / "out")
     with pytest.raises(ValueError, match="curves, arm, map"):
         plot_runs([], tmp_path, kinds=["histogram"])
+
+
+def test_a_maze_run_gets_its_own_column_and_a_map_of_its_rooms(tmp_path):
+    from sb3_ar4e.envs.maze import make_maze_layout
+    from sb3_ar4e.experiments.plotting.curves import read_run_curves
+    from sb3_ar4e.experiments.plotting.exploration import maze_outlines
+
+    run_dir = make_synthetic_run(tmp_path, "ar4e", 0)
+    config = read_run_config(run_dir)
+    config.task, config.env_kwargs = "maze", {"size": "small", "maze_seed": 1}
+    write_run_config(run_dir, config)
+    assert read_run_curves(run_dir).setting == "maze"
+    layout = make_maze_layout("small", 1)
+    # four rooms and three corridors, four sides each
+    assert maze_outlines(layout).shape == ((layout.n_rooms + len(layout.edges)) * 4, 2, 2)
+    written = plot_runs([run_dir], tmp_path / "plots", kinds=["curves", "map"])
+    assert [path.name for path in written] == ["curves.png", f"map-{run_dir.name}.png"]
+    assert all(path.stat().st_size > 10_000 for path in written)

@@ -70,7 +70,7 @@ def read_run_curves(run_dir: str | os.PathLike, window: int = 100) -> RunCurves:
         name=Path(run_dir).name,
         label=config.label(),
         method=config.method,
-        setting=config.setting,
+        setting=config.setting if config.task == "mywayhome" else config.task,
         steps=episodes["step"],
         returns=rolling_mean(episodes["extrinsic_return"], window),
         successes=rolling_mean(episodes["success"], window),
@@ -105,7 +105,7 @@ def plot_learning_curves(
         run.label = label
     if not runs:
         raise ValueError("plot_learning_curves needs at least one run directory")
-    settings = [s for s in SETTINGS if any(run.setting == s for run in runs)]
+    settings = [s for s in (*SETTINGS, "maze") if any(run.setting == s for run in runs)]
     labels = list(dict.fromkeys(run.label for run in runs))
     colours: dict[str, str] = {}
     styles: dict[str, str] = {}
@@ -137,7 +137,7 @@ def plot_learning_curves(
                     if attribute == "successes":  # a ratio's band stays in [0, 1]
                         low, high = np.clip(low, 0, 1), np.clip(high, 0, 1)
                     axis.fill_between(grid, low, high, color=colours[label], alpha=0.2, linewidth=0)
-        top.set_title(f"({'abc'[SETTINGS.index(setting)]}) {setting.replace('_', ' ')}")
+        top.set_title(f"({'abcd'[column]}) {setting.replace('_', ' ')}")
         top.set_ylabel("extrinsic return per episode")
         bottom.set_ylabel(f"success ratio (last {window} episodes)")
         bottom.set_ylim(-0.02, 1.02)
