@@ -7,6 +7,7 @@ import contextlib
 import copy
 import dataclasses
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -192,7 +193,11 @@ def test_sigterm_checkpoints_and_closes_the_engines(tmp_path):
         process.kill()
     assert process.returncode == 130, err.decode()
     assert b"Interrupted at step" in out and b"Resume with: python -m sb3_ar4e train --resume" in err
-    assert latest_checkpoint(run_dir).name > "step-0000000040"  # the interrupt wrote one of its own
+    # The interrupt's step is on disk: its own checkpoint, or the periodic one when SIGTERM came at that very
+    # step (save_checkpoint keeps a complete folder of the same step: the state is the same).
+    interrupted_at = int(re.search(rb"Interrupted at step (\d+)", out).group(1))
+    assert latest_checkpoint(run_dir).name == f"step-{interrupted_at:010d}"
+    assert read_checkpoint_state(latest_checkpoint(run_dir)).num_timesteps == interrupted_at >= 40
     assert not any(is_running(pid) for pid in engines)
 
 
