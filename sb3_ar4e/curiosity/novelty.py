@@ -58,11 +58,12 @@ class EpisodicNovelty:
         """Forget every env's counts (the VecEnv was reset)."""
         self._counts = []
 
-    def codes(self, features: np.ndarray | None, frames: np.ndarray) -> list[bytes]:
+    def codes(self, features: np.ndarray | None, frames: np.ndarray, channels_first: bool = True) -> list[bytes]:
         """The coarse code of each state.
 
         :param features: phi of the states, shape (B, d) (needed for the ``"phi"`` code)
-        :param frames: the states' frames, shape (B, C, H, W) uint8 (for the ``"frame"`` code)
+        :param frames: the states' frames, (B, C, H, W) or (B, H, W, C), 0-255 (for the ``"frame"`` code)
+        :param channels_first: the frames' layout
         :return: one hashable code per state
         """
         if self.code == "phi":
@@ -77,7 +78,7 @@ class EpisodicNovelty:
         height, width = self.frame_size
         codes = []
         for frame in np.asarray(frames):
-            grey = frame.mean(axis=0) if frame.ndim == 3 else frame
+            grey = frame.mean(axis=0 if channels_first else -1) if frame.ndim == 3 else frame
             small = cv2.resize(grey.astype(np.float32), (width, height), interpolation=cv2.INTER_AREA)
             codes.append((small // (256 // self.levels)).astype(np.uint8).tobytes())
         return codes

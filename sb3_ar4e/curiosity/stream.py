@@ -65,7 +65,8 @@ class IntrinsicRewardStream:
             factor = None
             if self.novelty is not None:
                 features = module.features(next_encoded).float().cpu().numpy() if self.novelty.code == "phi" else None
-                factor = self.novelty.factor(self.novelty.codes(features, next_observations), done_rows)
+                codes = self.novelty.codes(features, next_observations, module.layout.channels_first)
+                factor = self.novelty.factor(codes, done_rows)
             if len(done_rows):
                 rows = th.as_tensor(done_rows, device=module.device)
                 reset_encoded = module.encode_observations(new_observations[done_rows])

@@ -52,3 +52,10 @@ def test_bad_arguments_are_named():
         EpisodicNovelty(bits=0)
     with pytest.raises(ValueError, match="levels"):
         EpisodicNovelty(levels=3)
+
+
+def test_frame_codes_read_channel_last_frames_as_the_same_scene():
+    novelty = EpisodicNovelty("frame")
+    rng = np.random.default_rng(1)
+    scenes = rng.integers(0, 256, (3, 3, 42, 42), dtype=np.uint8)
+    assert novelty.codes(None, scenes) == novelty.codes(None, scenes.transpose(0, 2, 3, 1), channels_first=False)
