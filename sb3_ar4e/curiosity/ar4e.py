@@ -191,11 +191,8 @@ class AR4EModule(CuriosityModule):
         return self.unit_features(self.forward_model.predict(trunk, self.arm_responses()[actions]))
 
     def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
-        prediction, target = (
-            self.reward_features(self.predict(encoded[0], actions)),
-            self.reward_features(next_encoded[1]),
-        )
-        return self.reduce_features((prediction - target) ** 2)
+        prediction = self.reward_features(self.predict(encoded[0], actions))
+        return self.reduce_features((prediction - self.reward_features(next_encoded[1])) ** 2)
 
     def error_and_next_encoding(
         self, encoded: Encoding, actions: th.Tensor, next_images: th.Tensor

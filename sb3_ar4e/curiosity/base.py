@@ -237,8 +237,8 @@ class CuriosityModule(nn.Module, ABC):
         actions: np.ndarray | th.Tensor | None = None,
     ) -> np.ndarray:
         """Rewards from prediction errors: ``eta * error`` (eq. 6), times an episodic factor if given; with
-        ``normalize_reward`` the error is divided by the running std first, so eta is then the scale of the
-        normalised reward; then the optional clip.
+        ``normalize_reward`` the error is first divided by its running std (or its action's running mean), so
+        eta is then the scale of the normalised reward; then the optional clip.
 
         :param error: :meth:`prediction_error`, shape (B,)
         :param factor: a per-transition factor on the error (e.g. :class:`EpisodicNovelty`'s), or None

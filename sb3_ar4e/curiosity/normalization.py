@@ -18,7 +18,7 @@ REWARD_NORMALIZATIONS: tuple[str | None, ...] = (None, "reward", "return", "acti
 def normalization_mode(value: bool | str | None) -> str | None:
     """The canonical normalisation mode (``True`` is ``"reward"``, ``False`` is ``None``).
 
-    :param value: ``None``/``False``, ``True``, ``"reward"`` or ``"return"``
+    :param value: ``None``/``False``, ``True``, ``"reward"``, ``"return"`` or ``"action"``
     :raises ValueError: naming the valid values
     """
     if value is True:
@@ -31,7 +31,8 @@ def normalization_mode(value: bool | str | None) -> str | None:
 
 
 class IntrinsicRewardNormalizer:
-    """Divides intrinsic rewards by a running standard deviation.
+    """Divides intrinsic rewards by a running standard deviation (``"reward"``, ``"return"``) or by the running
+    mean of each action's rewards (``"action"``).
 
     In ``"return"`` mode it keeps, per env, the discounted sum of the rewards it was given
     (``R <- gamma * R + r``, reset where an episode ends), and divides by the running std of those
@@ -43,7 +44,7 @@ class IntrinsicRewardNormalizer:
     ``window`` or so most (an exponential average): a module's errors shrink by orders of magnitude while it
     learns, and a plain running average would keep dividing by the spread of its first, largest errors.
 
-    :param mode: ``"reward"`` or ``"return"`` (see :data:`REWARD_NORMALIZATIONS`)
+    :param mode: ``"reward"``, ``"return"`` or ``"action"`` (see :data:`REWARD_NORMALIZATIONS`)
     :param gamma: discount of the return (the agent's, 0.99)
     :param window: samples the statistics mostly reflect (None: all of them, equally)
     :param epsilon: added to the variance before the square root
@@ -67,6 +68,11 @@ class IntrinsicRewardNormalizer:
         """The divisor the next rewards get: the running std (1 before any sample)."""
         return float(np.sqrt(self.var + self.epsilon))
 
+    def _weight(self, n_new: int, n_seen: int) -> float:
+        """The weight of ``n_new`` samples against ``n_seen``: their share, or at least ``n_new / window``."""
+        weight = n_new / (n_seen + n_new)
+        return max(weight, min(1.0, n_new / self.window)) if self.window is not None else weight
+
     def update(self, samples: np.ndarray) -> None:
         """Fold a batch into the mean and variance.
 
@@ -75,9 +81,7 @@ class IntrinsicRewardNormalizer:
         samples = np.asarray(samples, dtype=np.float64).ravel()
         if not len(samples):
             return
-        weight = len(samples) / (self.count + len(samples))
-        if self.window is not None:
-            weight = max(weight, min(1.0, len(samples) / self.window))
+        weight = self._weight(len(samples), self.count)
         delta = samples.mean() - self.mean
         # the batch's variance plus the shift of the mean, weighted as in Chan et al.'s parallel update
         self.var = (1 - weight) * self.var + weight * samples.var() + weight * (1 - weight) * delta**2
@@ -118,9 +122,7 @@ class IntrinsicRewardNormalizer:
             self.action_counts = np.concatenate([self.action_counts, np.zeros(grow, dtype=np.int64)])
         for action in np.unique(actions):
             taken = rewards[actions == action]
-            weight = len(taken) / (self.action_counts[action] + len(taken))
-            if self.window is not None:
-                weight = max(weight, min(1.0, len(taken) / self.window))
+            weight = self._weight(len(taken), self.action_counts[action])
             self.action_means[action] += weight * (taken.mean() - self.action_means[action])
             self.action_counts[action] += len(taken)
         return rewards / (self.action_means[actions] + self.epsilon)

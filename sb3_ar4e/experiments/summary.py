@@ -4,7 +4,6 @@ numbers that tell whether curiosity leads the agent somewhere or teaches it to s
 from __future__ import annotations
 
 import json
-import math
 import os
 from pathlib import Path
 from typing import Any
@@ -103,11 +102,6 @@ def write_summary(run_dir: str | os.PathLike, window: int = 100_000) -> Path:
         "windows": window_rows(run_dir, window),
     }
     path = run_dir / SUMMARY_FILE
-    write_atomic(path, json.dumps(summary, indent=1, allow_nan=False, default=_no_nan) + "\n")
+    # every mean is None rather than NaN (see _mean), so the file stays strict JSON
+    write_atomic(path, json.dumps(summary, indent=1, allow_nan=False) + "\n")
     return path
-
-
-def _no_nan(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    raise TypeError(f"not JSON serialisable: {value!r}")

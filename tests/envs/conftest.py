@@ -8,21 +8,26 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from sb3_ar4e.envs import MazeEnv, MyWayHomeEnv
+from sb3_ar4e.envs.doom_env import DoomEnv
+
+
+def _closing_factory(env_class: type[DoomEnv]) -> Iterator[Callable[..., DoomEnv]]:
+    """A factory of ``env_class`` that closes every env it made when the test ends."""
+    envs: list[DoomEnv] = []
+
+    def factory(*args, **kwargs) -> DoomEnv:
+        envs.append(env_class(*args, **kwargs))
+        return envs[-1]
+
+    yield factory
+    for env in envs:
+        env.close()
 
 
 @pytest.fixture
 def make_env() -> Iterator[Callable[..., MyWayHomeEnv]]:
     """Factory of MyWayHomeEnv that closes every env it made when the test ends."""
-    envs: list[MyWayHomeEnv] = []
-
-    def factory(*args, **kwargs) -> MyWayHomeEnv:
-        env = MyWayHomeEnv(*args, **kwargs)
-        envs.append(env)
-        return env
-
-    yield factory
-    for env in envs:
-        env.close()
+    yield from _closing_factory(MyWayHomeEnv)
 
 
 @pytest.fixture(scope="module")
@@ -36,16 +41,7 @@ def dense_env() -> Iterator[MyWayHomeEnv]:
 @pytest.fixture
 def make_maze_env() -> Iterator[Callable[..., MazeEnv]]:
     """Factory of MazeEnv that closes every env it made when the test ends."""
-    envs: list[MazeEnv] = []
-
-    def factory(*args, **kwargs) -> MazeEnv:
-        env = MazeEnv(*args, **kwargs)
-        envs.append(env)
-        return env
-
-    yield factory
-    for env in envs:
-        env.close()
+    yield from _closing_factory(MazeEnv)
 
 
 @pytest.fixture(scope="module")
