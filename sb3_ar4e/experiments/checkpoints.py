@@ -29,6 +29,7 @@ from sb3_ar4e.experiments.builders import algorithm_class
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
+from sb3_ar4e.experiments.signals import interrupts_held
 
 MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
 LATEST_FILE = "latest"
@@ -91,13 +92,14 @@ def save_checkpoint(
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir()
     try:
-        model.save(tmp / MODEL_FILE)
-        if module is not None:
-            module.save(tmp / MODULE_FILE)
-        th.save(rng_state(), tmp / RNG_FILE)
-        write_atomic(tmp / STATE_FILE, json.dumps(asdict(state), indent=2) + "\n")
-        shutil.rmtree(directory, ignore_errors=True)  # an incomplete folder of a killed earlier try
-        os.replace(tmp, directory)
+        with interrupts_held():  # Ctrl-C or SIGTERM lands after the folder is complete
+            model.save(tmp / MODEL_FILE)
+            if module is not None:
+                module.save(tmp / MODULE_FILE)
+            th.save(rng_state(), tmp / RNG_FILE)
+            write_atomic(tmp / STATE_FILE, json.dumps(asdict(state), indent=2) + "\n")
+            shutil.rmtree(directory, ignore_errors=True)  # an incomplete folder of a killed earlier try
+            os.replace(tmp, directory)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import json
-import signal
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +27,7 @@ from sb3_ar4e.experiments.evaluate import evaluate_run
 from sb3_ar4e.experiments.plotting import PLOT_KINDS, plot_runs
 from sb3_ar4e.experiments.progress import PROGRESS_MODES
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config
+from sb3_ar4e.experiments.signals import sigterm_as_interrupt
 from sb3_ar4e.experiments.train import default_run_dir, train
 
 DEFAULTS = TrainConfig()
@@ -39,21 +38,6 @@ EPILOG = """examples:
 
 Each train run writes runs/<method>-<setting>-s<seed>/: config.json, episodes.csv,
 positions.csv, checkpoints/ and tensorboard/ (tensorboard --logdir runs)."""
-
-
-@contextlib.contextmanager
-def sigterm_as_interrupt() -> Iterator[None]:
-    """Treat SIGTERM (``kill``, job schedulers, ``timeout``) like Ctrl-C while training: checkpoint, close the
-    engines (a killed trainer would leave its ViZDoom processes running), exit 130."""
-
-    def interrupt(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt(f"signal {signum}")
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _setting(value: str) -> str:
