@@ -57,8 +57,8 @@ class AR4EModule(CuriosityModule):
     :param reward_clip: clip rewards to [0, reward_clip]; None (default) leaves them as eq. 6 gives them
     :param normalize_reward: None (default, the paper's eq. 6); "reward" (or True) divides the error by its
         running std; "return" by the running std of its discounted return (RND, Burda et al.); "action" by the running
-        mean error of the action taken (a turn's error is about twice a forward move's); eta then scales the
-        normalised reward
+        mean error of the action taken (a turn's error is about twice a forward move's); "balanced" evens the actions
+        out but keeps a fixed scale, so familiar states pay less; eta then scales the normalised reward
     :param max_grad_norm: gradient-norm clip of the module's update (40, A3C's value); None does not clip
     :param detach_target: stop gradients through phi(s_t+1) in L_F1/L_F2 (default False: eq. 8 trains
         prediction and target jointly, as ICM's reference does)

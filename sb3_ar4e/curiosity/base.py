@@ -41,8 +41,8 @@ class CuriosityModule(nn.Module, ABC):
     :param feature_reduction: "sum" (the paper's squared L2 norm) or "mean" over feature dimensions
     :param reward_clip: clip intrinsic rewards to [0, reward_clip]; None leaves them unclipped
     :param normalize_reward: None; "reward" (or True) divides the error by its running std; "return" by the
-        running std of its discounted return; "action" by the running mean error of the action taken (see
-        :class:`IntrinsicRewardNormalizer`); eta then scales the result
+        running std of its discounted return; "action" by the running mean error of the action taken; "balanced"
+        balances the actions on a fixed scale (see :class:`IntrinsicRewardNormalizer`); eta then scales the result
     :param max_grad_norm: clip the module's gradient norm at this value; None does not clip
     :param detach_target: stop the gradient through phi(s_t+1) in the forward losses
     :param device: torch device, "auto" picks CUDA when available

@@ -32,8 +32,8 @@ class ICMModule(CuriosityModule):
     :param reward_clip: clip rewards to [0, reward_clip] (default 1.0: the reference clips the total reward
         to [-1, 1], which on MyWayHome's tiny living reward amounts to clipping the bonus at 1)
     :param normalize_reward: None (default); "reward" (or True) divides the error by its running std; "return"
-        by the running std of its discounted return; "action" by the action's running mean error; eta then
-        scales the normalised reward
+        by the running std of its discounted return; "action" by the action's running mean error; "balanced"
+        evens the actions out on a fixed scale; eta then scales the normalised reward
     :param max_grad_norm: gradient-norm clip (reference: 40); None does not clip
     :param detach_target: stop gradients through phi(s_t+1) in the forward loss (reference: False)
     :param device: torch device

@@ -1,6 +1,7 @@
 """Scaling of intrinsic rewards by a running estimate of their spread: of each reward, or of the discounted
 intrinsic return (the practice of RND and of Burda et al.'s large-scale curiosity study), or by each action's
-running mean (a turn's prediction error is about twice a forward move's whatever the novelty)."""
+running mean (a turn's prediction error is about twice a forward move's whatever the novelty), or balanced
+across actions on a fixed scale."""
 
 from __future__ import annotations
 
@@ -11,14 +12,17 @@ import numpy as np
 #: ``None``: rewards as eq. 6 gives them; ``"reward"``: divided by the running std of r_i;
 #: ``"return"``: divided by the running std of the discounted intrinsic return; ``"action"``: divided by the
 #: running mean of the rewards of the same action, so every action is paid 1 on average and only novelty
-#: above that action's usual error pays more.
-REWARD_NORMALIZATIONS: tuple[str | None, ...] = (None, "reward", "return", "action")
+#: above that action's usual error pays more; ``"balanced"``: each action's rewards scaled to the recent mean of
+#: all actions, then divided by the mean of the first ``window`` rewards, a reference that stays fixed, so the
+#: actions are paid alike and rewards still fall as the module learns (``"action"`` pays a familiar region as
+#: much as a new one).
+REWARD_NORMALIZATIONS: tuple[str | None, ...] = (None, "reward", "return", "action", "balanced")
 
 
 def normalization_mode(value: bool | str | None) -> str | None:
     """The canonical normalisation mode (``True`` is ``"reward"``, ``False`` is ``None``).
 
-    :param value: ``None``/``False``, ``True``, ``"reward"``, ``"return"`` or ``"action"``
+    :param value: ``None``/``False``, ``True``, ``"reward"``, ``"return"``, ``"action"`` or ``"balanced"``
     :raises ValueError: naming the valid values
     """
     if value is True:
@@ -27,12 +31,14 @@ def normalization_mode(value: bool | str | None) -> str | None:
         return None
     if isinstance(value, str) and value.lower() in REWARD_NORMALIZATIONS:
         return value.lower()
-    raise ValueError(f"normalize_reward must be one of None, True, 'reward', 'return' or 'action', got {value!r}")
+    raise ValueError(
+        f"normalize_reward must be one of None, True, 'reward', 'return', 'action' or 'balanced', got {value!r}"
+    )
 
 
 class IntrinsicRewardNormalizer:
     """Divides intrinsic rewards by a running standard deviation (``"reward"``, ``"return"``) or by the running
-    mean of each action's rewards (``"action"``).
+    mean of each action's rewards (``"action"``), or balances the actions on a fixed scale (``"balanced"``).
 
     In ``"return"`` mode it keeps, per env, the discounted sum of the rewards it was given
     (``R <- gamma * R + r``, reset where an episode ends), and divides by the running std of those
@@ -44,15 +50,15 @@ class IntrinsicRewardNormalizer:
     ``window`` or so most (an exponential average): a module's errors shrink by orders of magnitude while it
     learns, and a plain running average would keep dividing by the spread of its first, largest errors.
 
-    :param mode: ``"reward"``, ``"return"`` or ``"action"`` (see :data:`REWARD_NORMALIZATIONS`)
+    :param mode: ``"reward"``, ``"return"``, ``"action"`` or ``"balanced"`` (see :data:`REWARD_NORMALIZATIONS`)
     :param gamma: discount of the return (the agent's, 0.99)
     :param window: samples the statistics mostly reflect (None: all of them, equally)
     :param epsilon: added to the variance before the square root
     """
 
     def __init__(self, mode: str, gamma: float = 0.99, window: int | None = 10_000, epsilon: float = 1e-8) -> None:
-        if mode not in ("reward", "return", "action"):
-            raise ValueError(f"mode must be 'reward', 'return' or 'action', got {mode!r}")
+        if mode not in REWARD_NORMALIZATIONS[1:]:
+            raise ValueError(f"mode must be 'reward', 'return', 'action' or 'balanced', got {mode!r}")
         if not 0.0 <= gamma <= 1.0:
             raise ValueError(f"gamma must lie in [0, 1], got {gamma}")
         if window is not None and window < 1:
@@ -62,6 +68,7 @@ class IntrinsicRewardNormalizer:
         self.returns: np.ndarray | None = None
         self.action_means = np.zeros(0)  # "action" mode: running mean reward of each action
         self.action_counts = np.zeros(0, dtype=np.int64)
+        self.reference, self.reference_count = 0.0, 0  # "balanced" mode: mean of the first `window` rewards
 
     @property
     def scale(self) -> float:
@@ -101,7 +108,15 @@ class IntrinsicRewardNormalizer:
         """
         rewards = np.asarray(rewards, dtype=np.float64)
         if self.mode == "action":
-            return self._per_action(rewards, actions)
+            return rewards / (self._per_action(rewards, actions) + self.epsilon)
+        if self.mode == "balanced":
+            action_means = self._per_action(rewards, actions)
+            # the actions' means against their pooled mean: the same lag on both sides, so only the ratio counts
+            pooled = float(self.action_means @ self.action_counts) / max(1, int(self.action_counts.sum()))
+            if self.window is None or self.reference_count < self.window:
+                self.reference_count += len(rewards)
+                self.reference += (rewards.mean() - self.reference) * len(rewards) / self.reference_count
+            return rewards * pooled / ((action_means + self.epsilon) * (self.reference + self.epsilon))
         if self.mode == "reward":
             self.update(rewards)
         elif dones is not None:
@@ -113,8 +128,9 @@ class IntrinsicRewardNormalizer:
         return rewards / self.scale
 
     def _per_action(self, rewards: np.ndarray, actions: np.ndarray | None) -> np.ndarray:
+        """Fold the rewards into their actions' running means; return the mean of each reward's action."""
         if actions is None:
-            raise ValueError("'action' normalisation needs the actions of the rewards")
+            raise ValueError(f"{self.mode!r} normalisation needs the actions of the rewards")
         actions = np.asarray(actions, dtype=np.int64).reshape(-1)
         if len(self.action_means) <= actions.max(initial=-1):
             grow = actions.max() + 1 - len(self.action_means)
@@ -125,7 +141,7 @@ class IntrinsicRewardNormalizer:
             weight = self._weight(len(taken), self.action_counts[action])
             self.action_means[action] += weight * (taken.mean() - self.action_means[action])
             self.action_counts[action] += len(taken)
-        return rewards / (self.action_means[actions] + self.epsilon)
+        return self.action_means[actions]
 
     def reset(self) -> None:
         """Forget the per-env returns (the VecEnv was reset); the statistics stay."""
@@ -140,6 +156,8 @@ class IntrinsicRewardNormalizer:
             "count": self.count,
             "action_means": self.action_means.tolist(),
             "action_counts": self.action_counts.tolist(),
+            "reference": self.reference,
+            "reference_count": self.reference_count,
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -147,3 +165,4 @@ class IntrinsicRewardNormalizer:
         self.mean, self.var, self.count = float(state["mean"]), float(state["var"]), int(state["count"])
         self.action_means = np.asarray(state.get("action_means", []), dtype=np.float64)
         self.action_counts = np.asarray(state.get("action_counts", []), dtype=np.int64)
+        self.reference, self.reference_count = float(state.get("reference", 0.0)), int(state.get("reference_count", 0))

@@ -101,7 +101,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
 CHOICES: dict[str, tuple[Any, ...]] = {
     "normalize_features": (False, True, "reward"),
     "feature_reduction": (None, "sum", "mean"),
-    "normalize_reward": (None, "reward", "return", "action"),
+    "normalize_reward": (None, "reward", "return", "action", "balanced"),
     "episodic_novelty": (None, "phi", "frame"),
 }
 
@@ -178,10 +178,11 @@ class TrainConfig:
         40-fold in 600 updates and r_i with it; normalised in the losses too, phi collapsed (r_i 1e-7)
     :param feature_reduction: ``"sum"`` or ``"mean"`` of the squared feature error; None: the module's default
         (AR4E mean, ICM sum)
-    :param normalize_reward: None (paper), ``"reward"``, ``"return"`` or ``"action"`` (default): divide the error
-        by the running std of r_i or of the discounted intrinsic return, or by the running mean error of the
-        action taken; eta then scales the normalised reward. Measured: a turn's error is about 1.6-2x a forward
-        move's, and only ``"action"`` stopped the agent turning more than 60% of the time
+    :param normalize_reward: None (paper), ``"reward"``, ``"return"``, ``"action"`` (default) or ``"balanced"``:
+        divide the error by the running std of r_i or of the discounted intrinsic return, or by the running mean
+        error of the action taken, or even the actions out on a fixed scale; eta then scales the normalised
+        reward. Measured: a turn's error is about 1.6-2x a forward move's, and only ``"action"`` stopped the agent
+        turning more than 60% of the time
     :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"`` (default): multiply r_i by 1 / sqrt(visits
         of s_t+1's coarse code in the episode) (RIDE's episodic count)
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip

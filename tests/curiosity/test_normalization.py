@@ -9,7 +9,7 @@ from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, normaliz
 def test_modes_are_canonical_and_bad_ones_name_the_valid_values():
     assert normalization_mode(True) == "reward" and normalization_mode(False) is None
     assert normalization_mode("Return") == "return" and normalization_mode(None) is None
-    with pytest.raises(ValueError, match="'return' or 'action'"):
+    with pytest.raises(ValueError, match="'return', 'action' or 'balanced'"):
         normalization_mode("returns")
 
 
@@ -89,3 +89,32 @@ def test_action_mode_pays_every_action_one_on_average_whatever_its_usual_error()
     )
     with pytest.raises(ValueError, match="needs the actions"):
         normalizer(np.ones(2))
+
+
+def test_balanced_mode_evens_the_actions_out_and_pays_less_once_every_error_falls():
+    normalizer = IntrinsicRewardNormalizer("balanced", window=2000)
+    rng = np.random.default_rng(0)
+
+    def paid(error_scale: float, steps: int) -> dict[int, float]:
+        scaled: dict[int, list[float]] = {0: [], 1: []}
+        for _ in range(steps):
+            actions = rng.integers(0, 2, 8)
+            errors = rng.exponential(size=8) * error_scale * np.where(actions == 1, 2.0, 1.0)
+            for action, value in zip(actions, normalizer(errors, actions=actions), strict=True):
+                scaled[int(action)].append(value)
+        return {action: float(np.mean(values[-1000:])) for action, values in scaled.items()}
+
+    early = paid(1.0, 1000)
+    assert early[0] == pytest.approx(early[1], rel=0.1) and early[0] == pytest.approx(1.0, rel=0.15)
+    late = paid(0.1, 1000)  # the module has learned: every error is a tenth of what it was
+    assert late[0] == pytest.approx(late[1], rel=0.1) and late[0] / early[0] == pytest.approx(0.1, rel=0.2)
+    # the "action" mode pays the same familiar errors 1 again: that is what "balanced" changes
+    action_mode = IntrinsicRewardNormalizer("action", window=400)
+    for _ in range(400):
+        actions = rng.integers(0, 2, 8)
+        last = action_mode(rng.exponential(size=8) * 0.1, actions=actions)
+    assert np.mean(last) > 0.3
+    copy = IntrinsicRewardNormalizer("balanced", window=2000)
+    copy.set_state(normalizer.get_state())
+    probe = np.ones(2), np.array([0, 1])
+    np.testing.assert_allclose(copy(probe[0], actions=probe[1]), normalizer(probe[0], actions=probe[1]))

@@ -75,7 +75,7 @@ def test_return_normalization_makes_eta_the_scale_of_the_normalised_reward_and_s
 
 
 def test_bad_normalization_names_the_valid_values():
-    with pytest.raises(ValueError, match="'return' or 'action'"):
+    with pytest.raises(ValueError, match="'action' or 'balanced'"):
         AR4EModule(OBS, ACTIONS, normalize_reward="std")
 
 
