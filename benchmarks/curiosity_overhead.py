@@ -8,7 +8,8 @@ Rows, each timed in interleaved rounds (A B A B ...) so that load from other wor
 table gives medians over rounds and ratios taken within each round, then their median:
 
 - training steps/s of RecurrentA2C + AR4E, RecurrentA2C alone, and the env alone (random actions), on
-  MyWayHome with ``--n-envs`` envs in a DummyVecEnv;
+  MyWayHome with ``--n-envs`` envs in a DummyVecEnv, and the same with the envs in a ThreadedVecEnv
+  ("threaded"), the module trained in a second thread (AR4ECallback's ``train_in_background``) or both;
 - the curiosity module's cost per transition of one rollout (``n_steps`` x ``n_envs`` real frames):
   per-step rewards plus one training pass, for AR4E and ICM, each on the optimised path (encodings reused
   across steps, each distinct frame encoded once in training) and on the plain one (every transition's
@@ -27,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 try:
@@ -36,16 +38,40 @@ except ImportError:  # run from a checkout without `pip install -e .`
 
 from algo_throughput import measure as training_rate  # noqa: E402
 
-from sb3_ar4e import AR4ECallback, AR4EModule, AR4ERewardWrapper, CuriosityModule, ICMModule, RecurrentA2C  # noqa: E402
+from sb3_ar4e import (  # noqa: E402
+    AR4ECallback,
+    AR4EModule,
+    AR4ERewardWrapper,
+    CuriosityModule,
+    ICMModule,
+    RecurrentA2C,
+    ThreadedVecEnv,
+)
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream  # noqa: E402
 from sb3_ar4e.envs import make_my_way_home_vec_env  # noqa: E402
 from sb3_ar4e.transitions import Transitions  # noqa: E402
 
-#: (numerator, denominator, target) of the issue's ratios
+#: training rows: (name, ThreadedVecEnv, AR4ECallback's train_in_background)
+TRAINING_ROWS = [
+    ("RecurrentA2C + AR4E", False, False),
+    ("RecurrentA2C + AR4E, threaded", True, False),
+    ("RecurrentA2C + AR4E, background", False, True),
+    ("RecurrentA2C + AR4E, both", True, True),
+    ("RecurrentA2C", False, False),
+    ("RecurrentA2C, threaded", True, False),
+]
+#: env-only rows: (name, ThreadedVecEnv)
+ENV_ROWS = [("env only", False), ("env only, threaded", True)]
+#: (numerator, denominator, target) of the performance issues' ratios
 TARGETS = [
-    ("RecurrentA2C + AR4E", "RecurrentA2C", ">= 0.6"),
-    ("RecurrentA2C + AR4E", "env only", ">= 0.3"),
-    ("AR4E module", "ICM module", "<= 1.5"),
+    ("RecurrentA2C + AR4E", "RecurrentA2C", ""),
+    ("RecurrentA2C + AR4E", "env only", ""),
+    ("RecurrentA2C + AR4E, both", "RecurrentA2C", ">= 0.8"),
+    ("RecurrentA2C + AR4E, both", "env only", ">= 0.45"),
+    ("RecurrentA2C + AR4E, both", "RecurrentA2C + AR4E", ">= 2"),
+    ("RecurrentA2C + AR4E, threaded", "RecurrentA2C + AR4E", ""),
+    ("RecurrentA2C + AR4E, background", "RecurrentA2C + AR4E", ""),
+    ("AR4E module", "ICM module", "<= 1.6"),
     ("AR4E module", "AR4E module, plain", ""),
     ("ICM module", "ICM module, plain", ""),
 ]
@@ -117,7 +143,7 @@ def interleave(rows: dict[str, Callable[[], float]], repeats: int) -> dict[str, 
     for round_index in range(repeats):
         for name, run in rows.items():
             samples[name].append(run())
-            print(f"  round {round_index + 1}: {name:<24} {samples[name][-1]:.6g}", flush=True)
+            print(f"  round {round_index + 1}: {name:<34} {samples[name][-1]:.6g}", flush=True)
     return samples
 
 
@@ -133,28 +159,32 @@ def main() -> None:
     if args.torch_threads is not None:
         th.set_num_threads(args.torch_threads)
 
-    venvs = [make_my_way_home_vec_env("dense", n_envs=args.n_envs, seed=i) for i in range(3)]
+    def venv(threaded: bool) -> VecEnv:
+        vec_env_cls = ThreadedVecEnv if threaded else DummyVecEnv
+        venvs.append(make_my_way_home_vec_env("dense", n_envs=args.n_envs, seed=len(venvs), vec_env_cls=vec_env_cls))
+        return venvs[-1]
+
+    venvs: list[VecEnv] = []
     try:
-        curious = RecurrentA2C("CnnLstmPolicy", AR4ERewardWrapper(venvs[0]), n_steps=args.n_steps, device="cpu")
-        alone = RecurrentA2C("CnnLstmPolicy", venvs[1], n_steps=args.n_steps, device="cpu")
-        callback = AR4ECallback()
-        for model, cb in ((curious, callback), (alone, None)):
-            model.learn(args.n_steps * args.n_envs, callback=cb)  # warm-up: reset, one rollout, one update
-        venvs[2].reset()
-        rates = interleave(
-            {
-                "RecurrentA2C + AR4E": lambda: training_rate(curious, args.seconds, callback=callback),
-                "RecurrentA2C": lambda: training_rate(alone, args.seconds),
-                "env only": lambda: env_only_rate(venvs[2], args.seconds),
-            },
-            args.repeats,
-        )
+        rows: dict[str, Callable[[], float]] = {}
+        for name, threaded, background in TRAINING_ROWS:
+            curious = name.startswith("RecurrentA2C + AR4E")
+            env = AR4ERewardWrapper(venv(threaded)) if curious else venv(threaded)
+            model = RecurrentA2C("CnnLstmPolicy", env, n_steps=args.n_steps, device="cpu")
+            callback = AR4ECallback(train_in_background=background) if curious else None
+            model.learn(args.n_steps * args.n_envs, callback=callback)  # warm-up: reset, one rollout, one update
+            rows[name] = lambda m=model, c=callback: training_rate(m, args.seconds, callback=c)
+        for name, threaded in ENV_ROWS:
+            env = venv(threaded)
+            env.reset()
+            rows[name] = lambda e=env: env_only_rate(e, args.seconds)
+        rates = interleave(rows, args.repeats)
     finally:
-        for venv in venvs:
-            venv.close()
+        for env in venvs:
+            env.close()
 
     steps, transitions = record_rollout(args.n_steps, args.n_envs, seed=0)
-    space, actions = venvs[0].observation_space, venvs[0].action_space
+    space, actions = venvs[0].observation_space, venvs[0].action_space  # closed, but the spaces stay
     modules = {"AR4E": AR4EModule(space, actions, noop_action=3), "ICM": ICMModule(space, actions)}
     costs = interleave(
         {

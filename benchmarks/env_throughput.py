@@ -1,4 +1,4 @@
-"""Agent steps per second of MyWayHome under DummyVecEnv and SubprocVecEnv, random actions.
+"""Agent steps per second of MyWayHome under DummyVecEnv, ThreadedVecEnv and SubprocVecEnv, random actions.
 
 Usage::
 
@@ -23,13 +23,16 @@ import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 try:
+    from sb3_ar4e import ThreadedVecEnv
     from sb3_ar4e.envs import SETTINGS, make_my_way_home_vec_env
 except ImportError:  # run from a checkout without `pip install -e .`
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    from sb3_ar4e import ThreadedVecEnv
     from sb3_ar4e.envs import SETTINGS, make_my_way_home_vec_env
 
 VEC_ENV_CLASSES: dict[str, type[DummyVecEnv] | type[SubprocVecEnv]] = {
     "DummyVecEnv": DummyVecEnv,
+    "ThreadedVecEnv": ThreadedVecEnv,
     "SubprocVecEnv": SubprocVecEnv,
 }
 

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import copy
 import os
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
+import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from sb3_ar4e.curiosity import CuriosityModule
 from sb3_ar4e.envs import action_names
+from sb3_ar4e.transitions import Transitions
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 
@@ -36,12 +40,21 @@ class AR4ECallback(BaseCallback):
     and its parts, inverse accuracy, mean ||phi||^2, the forward error relative to the feature change, the
     rollout's mean intrinsic and extrinsic rewards and the mean intrinsic reward of each action.
 
+    With ``train_in_background`` the module trains on each rollout in a second thread while the next rollout
+    is collected, so the engines, the policy and the module's update share both cores. The rewards then come
+    from a copy of the module's weights taken at each rollout end: they lag the module by one rollout (as A3C's
+    workers lag the shared weights), and the losses logged at a rollout end are those of the update on the
+    rollout before. The module draws its random numbers (AR4E's a~) from a generator of its own, so a run stays
+    reproducible. Call :meth:`wait_for_training` before saving the module outside this callback.
+
     :param n_epochs: passes over each rollout's transitions
     :param batch_size: transitions per module update; None trains on the whole rollout in one step
     :param save_path: write the module (weights, optimizer, reward statistics) there at the end of training
     :param load_path: restore the module from there at the start of training, when the file exists
     :param seed: seed of the minibatch shuffle
     :param verbose: 1 prints where the module was saved and loaded
+    :param train_in_background: train the module in a second thread (see above); not with a forward model the
+        policy shares (:func:`~sb3_ar4e.share_forward_model`), whose weights the policy's update writes too
     """
 
     def __init__(
@@ -52,6 +65,7 @@ class AR4ECallback(BaseCallback):
         load_path: str | os.PathLike | None = None,
         seed: int | None = None,
         verbose: int = 0,
+        train_in_background: bool = False,
     ) -> None:
         super().__init__(verbose)
         if n_epochs < 1:
@@ -61,7 +75,11 @@ class AR4ECallback(BaseCallback):
         self.n_epochs, self.batch_size = n_epochs, batch_size
         self.save_path, self.load_path = save_path, load_path
         self.rng = np.random.default_rng(seed)
+        self.seed, self.train_in_background = seed, train_in_background
         self.wrapper: AR4ERewardWrapper
+        self._executor: ThreadPoolExecutor | None = None
+        self._pending: Future[dict[str, list[float]]] | None = None
+        self._finished: dict[str, list[float]] | None = None  # the parts of the last background update
 
     @property
     def module(self) -> CuriosityModule:
@@ -70,6 +88,17 @@ class AR4ECallback(BaseCallback):
 
     def _init_callback(self) -> None:
         self.wrapper = find_reward_wrapper(self.model.get_env())
+        if self.train_in_background and self._executor is None:
+            if {id(p) for p in self.module.parameters()} & {id(p) for p in self.model.policy.parameters()}:
+                raise ValueError(
+                    "train_in_background needs a module with weights of its own: this one shares its forward model "
+                    "with the policy, whose update would write the same tensors at the same time"
+                )
+            if self.module.generator is None:
+                seed = self.seed if self.seed is not None else int(th.randint(2**62, ()).item())
+                self.module.generator = th.Generator(device=self.module.device).manual_seed(seed)
+            self.wrapper.reward_stream.network = copy.deepcopy(self.module)
+            self._executor = ThreadPoolExecutor(1, thread_name_prefix="AR4ECallback")
 
     def _on_training_start(self) -> None:
         if self.load_path is not None and os.path.exists(self.load_path):
@@ -80,25 +109,43 @@ class AR4ECallback(BaseCallback):
     def _on_step(self) -> bool:
         return True
 
-    def _on_rollout_end(self) -> None:
-        transitions = self.wrapper.pop_transitions()
+    def _train(self, transitions: Transitions) -> dict[str, list[float]]:
+        """``n_epochs`` passes of module updates over a rollout's transitions; the loss parts of each update."""
         parts: dict[str, list[float]] = {}
         for _ in range(self.n_epochs):
             for batch in transitions.minibatches(self.batch_size, self.rng):
                 for name, value in self.module.train_step_on_frames(*batch).items():
                     parts.setdefault(name, []).append(value)
+        return parts
+
+    def wait_for_training(self) -> None:
+        """Wait until a background update has finished (the module's weights are then safe to read or save)."""
+        if self._pending is not None:
+            self._finished, self._pending = self._pending.result(), None
+
+    def _on_rollout_end(self) -> None:
+        transitions = self.wrapper.pop_transitions()
+        if self._executor is None:
+            parts = self._train(transitions)
+            n_updates = self.module.n_updates
+        else:
+            self.wait_for_training()
+            parts, self._finished, n_updates = self._finished or {}, None, self.module.n_updates
+            self.wrapper.reward_stream.network.load_state_dict(self.module.state_dict())  # next rollout's rewards
+            self._pending = self._executor.submit(self._train, transitions)
         for name, values in parts.items():
             self.logger.record(f"curiosity/{name}", float(np.mean(values)))
         extrinsic, intrinsic = self.wrapper.pop_reward_means()
         self.logger.record("curiosity/extrinsic_reward_mean", extrinsic)
         self.logger.record("curiosity/intrinsic_reward_mean", intrinsic)
-        self.logger.record("curiosity/n_updates", self.module.n_updates)
+        self.logger.record("curiosity/n_updates", n_updates)
         names = action_names(self.wrapper)
         for name, value in zip(names, self.wrapper.pop_intrinsic_by_action(), strict=True):
             if np.isfinite(value):
                 self.logger.record(f"curiosity/intrinsic_reward_by_action/{name}", float(value))
 
     def _on_training_end(self) -> None:
+        self.wait_for_training()
         if self.save_path is not None:
             self.module.save(self.save_path)
             if self.verbose:

@@ -1,14 +1,25 @@
 """AR4ECallback: finds the wrapper, trains the module each rollout, logs under curiosity/, saves and loads."""
 
+import copy
 import csv
 
 import numpy as np
 import pytest
 import torch as th
 from stable_baselines3 import A2C, PPO
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 
-from sb3_ar4e import AR4ECallback, AR4ERewardWrapper, ICMModule, UniverseHeadExtractor
+from sb3_ar4e import (
+    AR4ECallback,
+    AR4EModule,
+    AR4ERewardWrapper,
+    ICMModule,
+    RecurrentA2C,
+    UniverseHeadExtractor,
+    ar4e_policy_kwargs,
+    share_forward_model,
+)
 
 POLICY = {"features_extractor_class": UniverseHeadExtractor}  # NatureCNN needs 36 px; the frames are 16
 
@@ -54,3 +65,61 @@ def test_a_model_without_the_wrapper_is_named(make_venv):
         A2C("CnnPolicy", make_venv(), n_steps=4, policy_kwargs=POLICY).learn(8, callback=AR4ECallback())
     with pytest.raises(ValueError, match="n_epochs"):
         AR4ECallback(n_epochs=0)
+
+
+class RecordSteps(BaseCallback):
+    """Each step's transitions (s_t, a_t, s_t+1 with terminal frames) and the r_i the wrapper paid."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+
+    def _on_step(self) -> bool:
+        infos = self.locals["infos"]
+        next_observations = self.locals["new_obs"].copy()
+        for i, info in enumerate(infos):
+            if "terminal_observation" in info:
+                next_observations[i] = info["terminal_observation"]
+        rewards = np.array([info["intrinsic_reward"] for info in infos], dtype=np.float32)
+        self.steps.append((self.model._last_obs.copy(), self.locals["actions"].copy(), next_observations, rewards))
+        return True
+
+
+def learn_two_rollouts(make_venv, train_in_background: bool) -> tuple[AR4ERewardWrapper, RecordSteps, AR4EModule]:
+    """A2C with AR4E for 2 rollouts of 4 steps x 2 envs; also the module as it was before any update."""
+    th.manual_seed(0)
+    env = AR4ERewardWrapper(make_venv())
+    env.module.generator = th.Generator().manual_seed(5)  # both paths draw a~ alike, apart from the policy
+    untrained = copy.deepcopy(env.module)
+    record = RecordSteps()
+    model = A2C("CnnPolicy", env, n_steps=4, seed=0, policy_kwargs=POLICY)
+    model.learn(16, callback=[AR4ECallback(seed=0, train_in_background=train_in_background), record])
+    return env, record, untrained
+
+
+def test_background_training_updates_alike_and_pays_rewards_one_rollout_late(make_venv):
+    plain, plain_steps, untrained = learn_two_rollouts(make_venv, train_in_background=False)
+    background, background_steps, _ = learn_two_rollouts(make_venv, train_in_background=True)
+    assert background.module.n_updates == plain.module.n_updates == 2
+    for a, b in zip(plain.module.parameters(), background.module.parameters(), strict=True):
+        assert th.equal(a, b)  # the same updates on the same transitions
+    for step, (plain_step, background_step) in enumerate(zip(plain_steps.steps, background_steps.steps, strict=True)):
+        for a, b in zip(plain_step[:3], background_step[:3], strict=True):
+            np.testing.assert_array_equal(a, b)  # the same trajectories: the policy's update saw the same rewards
+        if step < 4:  # the first rollout: the untrained weights on both paths
+            np.testing.assert_array_equal(plain_step[3], background_step[3])
+        else:  # the second: the plain path's rewards come from the updated module, the background's are a rollout late
+            observations, actions, next_observations, paid = background_step
+            expected = untrained.intrinsic_reward(observations, actions, next_observations)
+            np.testing.assert_allclose(paid, expected, rtol=1e-4)
+            assert not np.allclose(paid, plain_step[3], rtol=1e-3, atol=0)
+
+
+def test_background_training_refuses_a_forward_model_shared_with_the_policy(make_venv):
+    venv = make_venv()
+    env = AR4ERewardWrapper(venv, module=AR4EModule(venv.observation_space, venv.action_space, noop_action=3))
+    model = share_forward_model(
+        RecurrentA2C("CnnLstmPolicy", env, n_steps=4, policy_kwargs=ar4e_policy_kwargs(env.module))
+    )
+    with pytest.raises(ValueError, match="shares its forward model with the policy"):
+        model.learn(8, callback=AR4ECallback(train_in_background=True))

@@ -178,7 +178,7 @@ class AR4EModule(CuriosityModule):
         :param actions: int64 a_t, shape (B,)
         :return: int64 a~ with a~ != a_t everywhere
         """
-        shift = th.randint(1, self.n_actions, actions.shape, device=actions.device)
+        shift = th.randint(1, self.n_actions, actions.shape, device=actions.device, generator=self.generator)
         return (actions + shift) % self.n_actions
 
     def predict(self, trunk: th.Tensor, actions: th.Tensor) -> th.Tensor:

@@ -91,6 +91,8 @@ class CuriosityModule(nn.Module, ABC):
         )
         self.n_updates = 0
         self._weights_version = 0
+        # the module's own random draws (AR4E's a~); None: torch's global generator, which the policy also draws from
+        self.generator: th.Generator | None = None
         # Loading weights by hand must expire cached encodings too.
         self.register_load_state_dict_post_hook(lambda module, keys: module.bump_weights_version())
         self.optimizer: th.optim.Optimizer
@@ -345,6 +347,7 @@ class CuriosityModule(nn.Module, ABC):
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
             "reward_normalizer": self.reward_normalizer.get_state() if self.reward_normalizer else None,
             "n_updates": self.n_updates,
+            "generator": self.generator.get_state() if self.generator is not None else None,
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -359,6 +362,9 @@ class CuriosityModule(nn.Module, ABC):
         if self.reward_normalizer is not None and state.get("reward_normalizer"):
             self.reward_normalizer.set_state(state["reward_normalizer"])
         self.n_updates = state["n_updates"]
+        if state.get("generator") is not None:
+            self.generator = self.generator or th.Generator(device=self.device)
+            self.generator.set_state(state["generator"])
 
     def save(self, path: str | os.PathLike) -> None:
         """Write :meth:`get_state` to ``path`` atomically (a temporary file, then a rename).

@@ -8,7 +8,7 @@ import torch as th
 from sb3_contrib import RecurrentPPO
 from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from sb3_ar4e.curiosity import AR4EModule, CuriosityModule, ICMModule
 from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
@@ -16,6 +16,7 @@ from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.networks import UniverseHeadExtractor
 from sb3_ar4e.recurrent_a2c import RecurrentA2C
 from sb3_ar4e.shared_features import ar4e_policy_kwargs, share_forward_model
+from sb3_ar4e.threaded_vec_env import ThreadedVecEnv
 from sb3_ar4e.timeouts import VecTimeoutAsTerminal
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
@@ -49,18 +50,24 @@ def make_env(
     :param seed: reset seed of env 0 (env i gets seed + i); default the run's seed
     :param env_kwargs: entries that replace the run's ``env_kwargs``
     """
+    vec_env_class = ThreadedVecEnv if config.vec_env == "threaded" else DummyVecEnv
     if config.task == "maze":
         if setting is not None:
             raise ValueError(f"setting={setting!r} picks a MyWayHome setting; this run's task is the maze")
         kwargs = {**config.env_kwargs, **(env_kwargs or {})}
         maze = {name: kwargs.pop(name) for name in ("size", "maze_seed") if name in kwargs}
         return make_maze_vec_env(
-            n_envs or config.n_envs, config.seed if seed is None else seed, env_kwargs=kwargs, **maze
+            n_envs or config.n_envs,
+            config.seed if seed is None else seed,
+            vec_env_cls=vec_env_class,
+            env_kwargs=kwargs,
+            **maze,
         )
     return make_my_way_home_vec_env(
         setting or config.setting,
         n_envs=n_envs or config.n_envs,
         seed=config.seed if seed is None else seed,
+        vec_env_cls=vec_env_class,
         env_kwargs={**config.env_kwargs, **(env_kwargs or {})},
     )
 

@@ -41,6 +41,7 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
         "stats_window",
         "log_interval",
         "torch_threads",
+        "vec_env",
         "logdir",
     }
 )
@@ -93,6 +94,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "episodic_novelty",
         "total_reward_clip",
         "share_features",
+        "curiosity_in_background",
     }
 )
 
@@ -103,6 +105,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "feature_reduction": (None, "sum", "mean"),
     "normalize_reward": (None, "reward", "return", "action", "balanced"),
     "episodic_novelty": (None, "phi", "frame"),
+    "vec_env": ("dummy", "threaded"),
 }
 
 
@@ -213,6 +216,11 @@ class TrainConfig:
     :param stats_window: episodes in the recent success ratio and return of progress and reports
     :param log_interval: rollouts between two TensorBoard writes
     :param torch_threads: torch CPU threads (1: ViZDoom's engine processes need the other cores)
+    :param vec_env: ``"dummy"`` (SB3's DummyVecEnv, one env after another) or ``"threaded"``
+        (:class:`~sb3_ar4e.ThreadedVecEnv`, every engine at once); the same steps either way
+    :param curiosity_in_background: train the module on each rollout in a second thread while the next one is
+        collected (:class:`~sb3_ar4e.AR4ECallback`'s ``train_in_background``): rewards lag the module by one
+        rollout; not with ``share_features``
     :param logdir: parent folder of run directories
     """
 
@@ -260,6 +268,8 @@ class TrainConfig:
     stats_window: int = 100
     log_interval: int = 10
     torch_threads: int = 1
+    vec_env: str = "dummy"
+    curiosity_in_background: bool = False
     logdir: str = "runs"
 
     def __post_init__(self) -> None:
@@ -271,6 +281,11 @@ class TrainConfig:
         self.losses = canonical_loss_row(self.losses)
         if self.share_features and self.method != "ar4e":
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
+        if self.share_features and self.curiosity_in_background:
+            raise ValueError(
+                "curiosity_in_background trains the module while the policy updates; with share_features both "
+                "would write the same forward model at once: set one of them to false"
+            )
         if self.method != "ar4e" and self.losses != DEFAULT_LOSSES:
             raise ValueError(f"losses={self.losses!r} picks a Table III row of AR4E; it needs method='ar4e'")
         if self.method == "none" and self.intrinsic_only:
@@ -446,6 +461,8 @@ ADDED_FIELDS: dict[str, Any] = {
     "timeout_as_terminal": False,
     "adam_eps": None,
     "wrapper_kwargs": {},
+    "vec_env": "dummy",
+    "curiosity_in_background": False,
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its

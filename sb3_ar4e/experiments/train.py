@@ -7,6 +7,7 @@ import os
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch as th
@@ -102,8 +103,8 @@ def _checkpoint_to_resume(config: TrainConfig, paths: RunPaths, resume: bool | s
 
 
 def _callback_chain(
+    curiosity: AR4ECallback | None,
     config: TrainConfig,
-    with_module: bool,
     episode_log: EpisodeLogCallback,
     checkpointer: RunCheckpointCallback,
     progress: str,
@@ -112,9 +113,7 @@ def _callback_chain(
 ) -> list[BaseCallback]:
     """The run's callbacks, in order: the module trains at a rollout end before the log flushes and the
     report reads it; checkpoints come at the next rollout start, after the policy update."""
-    chain: list[BaseCallback] = []
-    if with_module:
-        chain.append(AR4ECallback(config.curiosity_epochs, config.curiosity_batch_size, seed=config.seed))
+    chain: list[BaseCallback] = [curiosity] if curiosity is not None else []
     chain += [episode_log, checkpointer]
     shown = make_progress_callback(progress, episode_log, config.total_timesteps)
     chain += [shown] if shown is not None else []
@@ -201,13 +200,19 @@ def train(
             config.stats_window,
             state.elapsed_s if state else 0,
         )
+        curiosity = None
+        if module is not None:
+            curiosity = AR4ECallback(
+                config.curiosity_epochs,
+                config.curiosity_batch_size,
+                seed=config.seed,
+                train_in_background=config.curiosity_in_background,
+            )
         save = functools.partial(
-            write_run_checkpoint, paths.root, model, module, episode_log, config, config.keep_checkpoints
+            _write_checkpoint, curiosity, paths.root, model, module, episode_log, config, config.keep_checkpoints
         )
         checkpointer = RunCheckpointCallback(save, config.checkpoint_freq, on_checkpoint)
-        chain = _callback_chain(
-            config, module is not None, episode_log, checkpointer, progress, report, report_interval
-        )
+        chain = _callback_chain(curiosity, config, episode_log, checkpointer, progress, report, report_interval)
         try:
             model.learn(
                 max(0, config.total_timesteps - model.num_timesteps),
@@ -226,6 +231,13 @@ def train(
         if episode_log is not None:
             _summarise_quietly(paths.root)
     return paths.root
+
+
+def _write_checkpoint(curiosity: AR4ECallback | None, *args: Any) -> Path:
+    """:func:`write_run_checkpoint` once a background update of the module has finished (never mid-update)."""
+    if curiosity is not None:
+        curiosity.wait_for_training()
+    return write_run_checkpoint(*args)
 
 
 def _summarise_quietly(run_dir: Path) -> None:
