@@ -10,11 +10,18 @@ Measured on sparse MyWayHome (``docs/results/probes/episodic_codes.py``, 300 ste
 module), distinct codes for an agent turning in place / a random one / a mostly-forward one: frame 4x4 at 4
 levels (the default) 8 / 91 / 67, so a spin revisits its few views; frame 6x6 at 8 levels 95 / 182 / 133, too
 fine to tell a spin; phi, 16 bits 2 / 4 / 3: an untrained phi points one way for every frame.
+
+With ``lifelong=True`` the factor also divides by the square root of the code's visits over all episodes and
+envs (the count bonus of Tang et al. 2017, the lifelong half of NGU's product): a trained module's error for
+a forward move is about the same in the start room as in rooms it has never seen
+(``docs/results/probes/novelty_by_region.py``), so only a count tells the places the agent lives in from new
+ones. 72-77% of the frame codes met away from the sparse start never occur within 150 units of it.
 """
 
 from __future__ import annotations
 
 from collections import Counter
+from typing import Any
 
 import cv2
 import numpy as np
@@ -25,7 +32,8 @@ NOVELTY_CODES: tuple[str, ...] = ("frame", "phi")
 
 class EpisodicNovelty:
     """Counts coarse state codes per env within the current episode and gives each transition the factor
-    ``1 / sqrt(n)``, n the visits of its next state's code so far (itself included, so a first visit gets 1).
+    ``1 / sqrt(n)``, n the visits of its next state's code so far (itself included, so a first visit gets 1);
+    with ``lifelong``, times ``1 / sqrt(N)``, N the code's visits in every episode of every env so far.
 
     :param code: ``"frame"``: the frame downsampled to ``frame_size`` (INTER_AREA) and quantised to ``levels``
         grey levels; ``"phi"``: the sign pattern of ``bits`` random projections of phi(s_t+1)
@@ -33,6 +41,8 @@ class EpisodicNovelty:
     :param frame_size: (height, width) of the ``"frame"`` code
     :param levels: grey levels of the ``"frame"`` code
     :param seed: seed of the random projections
+    :param lifelong: also divide by the square root of the code's visits over the whole run (kept across
+        episodes and resets, saved with :meth:`get_state`; one entry per distinct code)
     """
 
     def __init__(
@@ -42,6 +52,7 @@ class EpisodicNovelty:
         frame_size: tuple[int, int] = (4, 4),
         levels: int = 4,
         seed: int = 0,
+        lifelong: bool = False,
     ) -> None:
         if code not in NOVELTY_CODES:
             raise ValueError(f"episodic novelty code must be one of {NOVELTY_CODES}, got {code!r}")
@@ -50,12 +61,13 @@ class EpisodicNovelty:
         if levels < 2 or 256 % levels:
             raise ValueError(f"levels must divide 256 and be at least 2, got {levels}")
         self.code, self.bits, self.frame_size, self.levels = code, bits, tuple(frame_size), levels
-        self.seed = seed
+        self.seed, self.lifelong = seed, lifelong
         self._projection: np.ndarray | None = None
         self._counts: list[Counter] = []
+        self.lifelong_counts: Counter = Counter()
 
     def reset(self) -> None:
-        """Forget every env's counts (the VecEnv was reset)."""
+        """Forget every env's episode counts (the VecEnv was reset); the lifelong counts stay."""
         self._counts = []
 
     def codes(self, features: np.ndarray | None, frames: np.ndarray, channels_first: bool = True) -> list[bytes]:
@@ -84,8 +96,9 @@ class EpisodicNovelty:
         return codes
 
     def factor(self, codes: list[bytes], done_rows: np.ndarray) -> np.ndarray:
-        """Count each env's next-state code and return 1 / sqrt(count); envs in ``done_rows`` then start a
-        new episode with no counts (their next state was their episode's last).
+        """Count each env's next-state code and return 1 / sqrt(count) (times 1 / sqrt(lifelong count) with
+        ``lifelong``); envs in ``done_rows`` then start a new episode with no counts (their next state was their
+        episode's last).
 
         :param codes: the code of each env's s_t+1, one per env
         :param done_rows: indices of the envs whose episode ended with this step
@@ -96,7 +109,11 @@ class EpisodicNovelty:
         factors = np.empty(len(codes), dtype=np.float64)
         for i, code in enumerate(codes):
             self._counts[i][code] += 1
-            factors[i] = 1.0 / np.sqrt(self._counts[i][code])
+            visits = self._counts[i][code]
+            if self.lifelong:
+                self.lifelong_counts[code] += 1
+                visits *= self.lifelong_counts[code]
+            factors[i] = 1.0 / np.sqrt(visits)
         for i in done_rows:
             self._counts[int(i)].clear()
         return factors
@@ -107,3 +124,11 @@ class EpisodicNovelty:
         :return: shape (n_envs,)
         """
         return np.array([len(counts) for counts in self._counts], dtype=np.int64)
+
+    def get_state(self) -> dict[str, Any]:
+        """:return: the lifelong counts (episode counts belong to episodes a resume does not continue)"""
+        return {"lifelong_counts": dict(self.lifelong_counts)}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """:param state: a dict from :meth:`get_state`"""
+        self.lifelong_counts = Counter(state["lifelong_counts"])

@@ -11,6 +11,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from sb3_ar4e.curiosity import AR4EModule, CuriosityModule, ICMModule
+from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.networks import UniverseHeadExtractor
@@ -120,7 +121,11 @@ def make_training_env(config: TrainConfig, venv: VecEnv, module: CuriosityModule
             venv,
             module,
             intrinsic_only=config.intrinsic_only,
-            episodic_novelty=config.episodic_novelty,
+            episodic_novelty=(
+                EpisodicNovelty(config.episodic_novelty, lifelong=True)
+                if config.lifelong_novelty
+                else config.episodic_novelty
+            ),
             total_reward_clip=config.total_reward_clip,
             **config.wrapper_kwargs,
         )

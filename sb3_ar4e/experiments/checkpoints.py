@@ -2,8 +2,9 @@
 positions and RNG states, written to a temporary folder that is renamed into place, with a ``latest`` pointer.
 
 A checkpoint folder holds ``model.zip`` (SB3's ``save``: policy weights and optimizer, step count),
-``curiosity.pt`` (the module's ``save``: weights, Adam state, reward statistics), ``rng.pt`` and
-``state.json``; ``state.json`` is written last, so a folder without it is incomplete and never used.
+``curiosity.pt`` (the module's ``save``: weights, Adam state, reward statistics), ``novelty.pt`` (the lifelong
+visit counts of the wrapper's episodic novelty, when it keeps them), ``rng.pt`` and ``state.json``;
+``state.json`` is written last, so a folder without it is incomplete and never used.
 """
 
 from __future__ import annotations
@@ -21,17 +22,20 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.curiosity import CuriosityModule
+from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.experiments.builders import algorithm_class
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
 from sb3_ar4e.experiments.signals import interrupts_held
+from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
+NOVELTY_FILE = "novelty.pt"
 LATEST_FILE = "latest"
 
 
@@ -96,6 +100,9 @@ def save_checkpoint(
             model.save(tmp / MODEL_FILE)
             if module is not None:
                 module.save(tmp / MODULE_FILE)
+            novelty = lifelong_novelty(model.get_env())
+            if novelty is not None:
+                th.save(novelty.get_state(), tmp / NOVELTY_FILE)
             th.save(rng_state(), tmp / RNG_FILE)
             write_atomic(tmp / STATE_FILE, json.dumps(asdict(state), indent=2) + "\n")
             shutil.rmtree(directory, ignore_errors=True)  # an incomplete folder of a killed earlier try
@@ -104,6 +111,19 @@ def save_checkpoint(
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return directory
+
+
+def lifelong_novelty(env: VecEnv | None) -> EpisodicNovelty | None:
+    """The episodic novelty of the env's curiosity wrapper when it keeps lifelong counts (part of a run's state).
+
+    :param env: a VecEnv chain, or None
+    """
+    while isinstance(env, VecEnvWrapper):
+        if isinstance(env, AR4ERewardWrapper):
+            novelty = env.episodic_novelty
+            return novelty if novelty is not None and novelty.lifelong else None
+        env = env.venv
+    return None
 
 
 def read_checkpoint_state(directory: str | os.PathLike) -> CheckpointState:
@@ -220,6 +240,11 @@ def load_checkpoint(
         if not (directory / MODULE_FILE).is_file():
             raise RunDirError(f"{directory} has no {MODULE_FILE}: it comes from a run without curiosity")
         module.restore(directory / MODULE_FILE)
+    novelty = lifelong_novelty(env)
+    if novelty is not None:
+        if not (directory / NOVELTY_FILE).is_file():
+            raise RunDirError(f"{directory} has no {NOVELTY_FILE}: its run kept no lifelong visit counts")
+        novelty.set_state(th.load(directory / NOVELTY_FILE, weights_only=False))
     if restore_rng and (directory / RNG_FILE).is_file():
         set_rng_state(th.load(directory / RNG_FILE, weights_only=False))
     return model, state

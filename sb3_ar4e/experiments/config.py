@@ -95,6 +95,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "total_reward_clip",
         "share_features",
         "curiosity_in_background",
+        "lifelong_novelty",
     }
 )
 
@@ -188,6 +189,8 @@ class TrainConfig:
         turning more than 60% of the time
     :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"`` (default): multiply r_i by 1 / sqrt(visits
         of s_t+1's coarse code in the episode) (RIDE's episodic count)
+    :param lifelong_novelty: also divide r_i by sqrt(visits of s_t+1's code over the whole run) (Tang et al.'s
+        count bonus); needs ``episodic_novelty``
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
     :param share_features: the paper's agent (V.A): the policy reads phi(s_t) = f(s_t, no action) from AR4E's
         forward model, and the policy gradient trains it along with the module's losses; False gives the policy a
@@ -246,6 +249,7 @@ class TrainConfig:
     feature_reduction: str | None = None
     normalize_reward: str | None = "action"
     episodic_novelty: str | None = "frame"
+    lifelong_novelty: bool = False
     total_reward_clip: float | None = None
     share_features: bool = False
     timeout_as_terminal: bool = True
@@ -281,6 +285,8 @@ class TrainConfig:
         self.losses = canonical_loss_row(self.losses)
         if self.share_features and self.method != "ar4e":
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
+        if self.lifelong_novelty and self.episodic_novelty is None:
+            raise ValueError("lifelong_novelty counts the codes of episodic_novelty: set episodic_novelty too")
         if self.share_features and self.curiosity_in_background:
             raise ValueError(
                 "curiosity_in_background trains the module while the policy updates; with share_features both "
@@ -463,6 +469,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "wrapper_kwargs": {},
     "vec_env": "dummy",
     "curiosity_in_background": False,
+    "lifelong_novelty": False,
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its

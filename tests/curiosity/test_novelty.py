@@ -59,3 +59,20 @@ def test_frame_codes_read_channel_last_frames_as_the_same_scene():
     rng = np.random.default_rng(1)
     scenes = rng.integers(0, 256, (3, 3, 42, 42), dtype=np.uint8)
     assert novelty.codes(None, scenes) == novelty.codes(None, scenes.transpose(0, 2, 3, 1), channels_first=False)
+
+
+def test_lifelong_counts_carry_over_episodes_envs_and_resets_and_survive_a_state_round_trip():
+    novelty = EpisodicNovelty("frame", lifelong=True)
+    none = np.array([], dtype=int)
+    first = novelty.factor([b"a", b"a"], np.array([0, 1]))  # both envs end their episode on this visit
+    np.testing.assert_allclose(first, [1.0, 1 / np.sqrt(1 * 2)])  # env 1's visit is the code's second
+    novelty.reset()
+    again = novelty.factor([b"a", b"b"], none)  # new episodes: each env's first visit, the code's third
+    np.testing.assert_allclose(again, [1 / np.sqrt(1 * 3), 1.0])
+    copy = EpisodicNovelty("frame", lifelong=True)
+    copy.set_state(novelty.get_state())
+    assert copy.lifelong_counts == {b"a": 3, b"b": 1}
+    np.testing.assert_allclose(copy.factor([b"b"], none), 1 / np.sqrt(1 * 2))
+    episodic_only = EpisodicNovelty("frame")
+    episodic_only.factor([b"a"], np.array([0]))
+    assert episodic_only.factor([b"a"], none).tolist() == [1.0] and not episodic_only.lifelong_counts

@@ -33,7 +33,7 @@ from sb3_ar4e.experiments import (
     train,
 )
 from sb3_ar4e.experiments.builders import algorithm_class
-from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, read_checkpoint_state
+from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, NOVELTY_FILE, read_checkpoint_state
 from tests.experiments.conftest import tiny_config
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -54,6 +54,8 @@ class CaptureAtStart(BaseCallback):
             self.module = copy.deepcopy(module.state_dict())
             self.module_optimizer = copy.deepcopy(module.optimizer.state_dict())
             self.eta = module.eta
+            novelty = find_reward_wrapper(self.model.get_env()).episodic_novelty
+            self.lifelong_counts = dict(novelty.lifelong_counts) if novelty is not None else None
 
     def _on_step(self) -> bool:
         return True
@@ -325,3 +327,20 @@ def test_device_cuda_without_a_gpu_is_refused_before_the_run_exists(tmp_path):
     with pytest.raises(ValueError, match="no CUDA GPU"):
         train(config, progress="none")
     assert not (tmp_path / config.run_name()).exists()
+
+
+def test_lifelong_counts_are_checkpointed_and_resumed_with_threaded_envs_and_background_training(tmp_path):
+    config = tiny_config(
+        tmp_path, total_timesteps=80, lifelong_novelty=True, curiosity_in_background=True, vec_env="threaded"
+    )
+    run_dir = train(config, progress="none")
+    checkpoint = latest_checkpoint(run_dir)
+    counts = th.load(checkpoint / NOVELTY_FILE, weights_only=False)["lifelong_counts"]
+    assert sum(counts.values()) == read_checkpoint_state(checkpoint).num_timesteps == 80  # one code per env step
+    resumed = CaptureAtStart()
+    train(dataclasses.replace(config, total_timesteps=120), run_dir, resume=True, progress="none", callbacks=[resumed])
+    assert resumed.lifelong_counts == counts
+    assert_matches_checkpoint(resumed, checkpoint)
+    assert (
+        sum(th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["lifelong_counts"].values()) == 120
+    )
