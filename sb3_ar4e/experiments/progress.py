@@ -14,6 +14,20 @@ from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 PROGRESS_MODES: tuple[str, ...] = ("auto", "bar", "lines", "none")
 
 
+def final_step(model: object, num_timesteps: int, total_timesteps: int) -> int:
+    """The step a run will end at: on-policy algorithms collect whole rollouts, so a budget that is not a
+    multiple of ``n_steps * n_envs`` is rounded up to the next one (a progress total of 2,000 would end at 2,080).
+
+    :param model: the algorithm (its ``n_steps`` and env's ``num_envs`` give the rollout size)
+    :param num_timesteps: the step training starts from
+    :param total_timesteps: the run's total step budget
+    """
+    env = getattr(model, "env", None)
+    rollout = int(getattr(model, "n_steps", 1)) * int(getattr(env, "num_envs", 1))
+    left = max(0, total_timesteps - num_timesteps)
+    return num_timesteps + -(-left // rollout) * rollout
+
+
 def progress_text(episode_log: EpisodeLogCallback) -> str:
     """``success 12% (last 40 ep) | return 0.11``, or ``no episode yet``.
 
@@ -55,9 +69,10 @@ class TrainingProgressBar(ProgressBarCallback):
         from tqdm import TqdmExperimentalWarning
         from tqdm.rich import tqdm
 
+        total = final_step(self.model, self.num_timesteps, self.total_timesteps)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", TqdmExperimentalWarning)
-            self.pbar = tqdm(total=self.total_timesteps, initial=self.num_timesteps, unit="step", desc="no episode yet")
+            self.pbar = tqdm(total=total, initial=self.num_timesteps, unit="step", desc="no episode yet")
 
     def _on_step(self) -> bool:
         self.pbar.update(self.training_env.num_envs)
@@ -92,6 +107,7 @@ class ProgressLogLines(BaseCallback):
 
     def _on_training_start(self) -> None:
         self._next = (self.num_timesteps // self.interval + 1) * self.interval
+        self.total_timesteps = final_step(self.model, self.num_timesteps, self.total_timesteps)
 
     def _on_step(self) -> bool:
         if self.num_timesteps >= self._next:

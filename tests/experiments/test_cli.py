@@ -51,7 +51,8 @@ def test_resume_with_another_config_says_what_differs(capsys, trained_run):
 
 
 def test_train_evaluate_plot(capsys, tmp_path):
-    train_args = ["train", "--method", "icm", "--setting", "sparse", "--timesteps", "80", "--n-envs", "2"]
+    # 50 steps run as two whole rollouts of 20 x 2 envs: the progress total says 80, not 80/50 (160%)
+    train_args = ["train", "--method", "icm", "--setting", "sparse", "--timesteps", "50", "--n-envs", "2"]
     train_args += ["--logdir", str(tmp_path), "--device", "cpu", "--progress", "lines"]
     status, out, _ = run_cli(capsys, *train_args, "--set", 'env_kwargs={"episode_timeout": 80}')
     run_dir = tmp_path / "icm-sparse-s0"
