@@ -194,6 +194,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         env_kwargs=env_kwargs,
         device=args.device,
         write=not args.no_write,
+        progress=args.progress,
     )
     print(f"{args.run} ({Path(result.checkpoint or '').name}): {result.describe()}")
     if not args.no_write:
@@ -266,6 +267,12 @@ def build_parser() -> argparse.ArgumentParser:
     eval_parser.add_argument("--episode-timeout", type=int, metavar="TICS", help="episode length (default: 2100)")
     eval_parser.add_argument("--device", metavar="DEVICE", help="torch device (default: the run's)")
     eval_parser.add_argument("--no-write", action="store_true", help="do not write evaluation-*.json into RUN")
+    eval_parser.add_argument(
+        "--progress",
+        choices=PROGRESS_MODES,
+        default="auto",
+        help="a bar on a terminal, a line every 10%% of the episodes otherwise (default: auto)",
+    )
     eval_parser.set_defaults(handler=run_evaluate)
 
     plot_parser = commands.add_parser(

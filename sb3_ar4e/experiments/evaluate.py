@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -18,6 +19,7 @@ from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.envs import action_names, normalize_setting
 from sb3_ar4e.experiments.builders import make_env
 from sb3_ar4e.experiments.checkpoints import load_checkpoint, resolve_checkpoint
+from sb3_ar4e.experiments.progress import episode_progress
 from sb3_ar4e.experiments.run_dir import RunPaths, read_run_config
 
 
@@ -95,7 +97,11 @@ class EvaluationResult:
 
 
 def evaluate(
-    policy: PolicyPredictor, venv: VecEnv, n_episodes: int = 100, deterministic: bool = False
+    policy: PolicyPredictor,
+    venv: VecEnv,
+    n_episodes: int = 100,
+    deterministic: bool = False,
+    on_episode: Callable[[int, int, int], None] | None = None,
 ) -> EvaluationResult:
     """Run ``n_episodes`` episodes (split evenly over the envs, as SB3's ``evaluate_policy``) and record
     each one's success (``info["success"]`` at its end), return and length.
@@ -105,6 +111,7 @@ def evaluate(
     :param venv: the envs; Monitor-wrapped ones report true episode returns
     :param n_episodes: episodes to run
     :param deterministic: greedy instead of sampled actions
+    :param on_episode: called after each counted episode with (episodes done, successes so far, n_episodes)
     """
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be at least 1, got {n_episodes}")
@@ -120,6 +127,8 @@ def evaluate(
         if local["done"] and (not local["is_monitor_wrapped"] or "episode" in info):
             episode = info.get("episode", {})
             successes.append(int(bool(episode.get("success", info.get("success", False)))))
+            if on_episode is not None:
+                on_episode(len(successes), sum(successes), n_episodes)
 
     returns, lengths = evaluate_policy(
         policy,  # type: ignore[arg-type]
@@ -151,6 +160,7 @@ def evaluate_run(
     env_kwargs: dict[str, Any] | None = None,
     device: str | None = None,
     write: bool = True,
+    progress: str = "none",
 ) -> EvaluationResult:
     """Evaluate a run's latest (or a given) checkpoint on its own or another setting, without curiosity.
 
@@ -164,6 +174,8 @@ def evaluate_run(
     :param env_kwargs: entries that replace the run's ``MyWayHomeEnv`` arguments (e.g. ``episode_timeout``)
     :param device: torch device (default the run's)
     :param write: also write the result to ``<run>/evaluation-<setting>-<mode>.json``
+    :param progress: ``"auto"`` (a bar on a terminal, lines otherwise), ``"bar"``, ``"lines"`` (one about every
+        10% of the episodes) or ``"none"``
     """
     config = read_run_config(run_dir)
     if setting is None:
@@ -178,7 +190,8 @@ def evaluate_run(
     try:
         model, _ = load_checkpoint(source, config, None, None, restore_rng=False)
         model.set_random_seed(config.seed + 1000 if seed is None else seed)
-        result = evaluate(model, venv, n_episodes, deterministic)
+        with episode_progress(progress, n_episodes) as on_episode:
+            result = evaluate(model, venv, n_episodes, deterministic, on_episode)
     finally:
         venv.close()
     result.setting, result.checkpoint = setting, str(source)

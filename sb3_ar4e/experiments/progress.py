@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import sys
 import warnings
+from collections.abc import Callable, Iterator
 from typing import TextIO
 
 from stable_baselines3.common.callbacks import BaseCallback, ProgressBarCallback
@@ -151,3 +153,46 @@ def make_progress_callback(mode: str, episode_log: EpisodeLogCallback, total_tim
     if mode == "lines":
         return ProgressLogLines(episode_log, total_timesteps)
     return None
+
+
+@contextlib.contextmanager
+def episode_progress(
+    mode: str, n_episodes: int, stream: TextIO | None = None
+) -> Iterator[Callable[[int, int, int], None] | None]:
+    """Progress of an evaluation, episode by episode: yields the ``on_episode`` function of
+    :func:`~sb3_ar4e.experiments.evaluate.evaluate` (None for ``"none"``).
+
+    :param mode: ``"auto"`` (a bar on a terminal, lines otherwise), ``"bar"``, ``"lines"`` or ``"none"``
+    :param n_episodes: episodes the evaluation runs
+    :param stream: where lines go (default stdout)
+    """
+    if mode not in PROGRESS_MODES:
+        raise ValueError(f"unknown progress mode {mode!r}; valid: {', '.join(PROGRESS_MODES)}")
+    if mode == "auto":
+        mode = "bar" if sys.stdout.isatty() else "lines"
+    if mode == "none":
+        yield None
+    elif mode == "bar":
+        from tqdm import TqdmExperimentalWarning
+        from tqdm.rich import tqdm
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", TqdmExperimentalWarning)
+            bar = tqdm(total=n_episodes, unit="episode", desc="evaluating")
+
+        def update(done: int, successes: int, total: int) -> None:
+            bar.update(done - bar.n)
+            bar.set_description(f"success {successes}/{done}")
+
+        try:
+            yield update
+        finally:
+            bar.close()
+    else:
+        every = max(1, n_episodes // 10)
+
+        def write(done: int, successes: int, total: int) -> None:
+            if done % every == 0 or done == total:
+                print(f"episode {done}/{total} | success {successes}/{done}", file=stream or sys.stdout, flush=True)
+
+        yield write

@@ -62,6 +62,7 @@ def test_train_evaluate_plot(capsys, tmp_path):
 
     status, out, _ = run_cli(capsys, "evaluate", str(run_dir), "--episodes", "2", "--episode-timeout", "40")
     assert status == 0 and "success ratio  0.00 +/- 0.00 %" in out
+    assert "episode 1/2 | success 0/1" in out and "episode 2/2 | success 0/2" in out  # progress on a pipe
     assert (run_dir / "evaluation-sparse-stochastic.json").is_file()
 
     status, out, _ = run_cli(capsys, "plot", str(run_dir), "--out", str(tmp_path / "plots"))
