@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable, Sequence
+import os
+import threading
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -13,6 +16,7 @@ import numpy as np
 from gymnasium import spaces
 
 from sb3_ar4e.envs.vizdoom_import import import_vizdoom
+from sb3_ar4e.envs.wad_cache import default_cache_dir
 
 # The paper's one-hot order; "NOOP" presses nothing.
 DEFAULT_ACTIONS: tuple[str, ...] = ("MOVE_FORWARD", "TURN_RIGHT", "TURN_LEFT", "NOOP")
@@ -33,6 +37,27 @@ _ENGINE_ERROR_NAMES = (
 )
 
 _Result = TypeVar("_Result")
+_CHDIR_LOCK = threading.Lock()  # the working directory is the process's: one engine start at a time
+
+
+def engine_home() -> Path:
+    """Where the engines keep their ``_vizdoom.ini`` and ``_vizdoom/`` folder: ``vizdoom/`` in the cache
+    directory (:func:`~sb3_ar4e.envs.wad_cache.default_cache_dir`), not the user's working directory."""
+    home = (default_cache_dir() / "vizdoom").resolve()
+    home.mkdir(parents=True, exist_ok=True)
+    return home
+
+
+@contextlib.contextmanager
+def _working_directory(path: Path) -> Iterator[None]:
+    """Start an engine process in ``path`` (it inherits the working directory), then come back."""
+    with _CHDIR_LOCK:
+        previous = os.getcwd()
+        os.chdir(path)
+        try:
+            yield
+        finally:
+            os.chdir(previous)
 
 
 class DoomEnv(gym.Env[np.ndarray, np.int64]):
@@ -101,7 +126,7 @@ class DoomEnv(gym.Env[np.ndarray, np.int64]):
         )
         self._game = vizdoom.DoomGame()
         self._configure_game(self._game, vizdoom)
-        self._game.set_doom_scenario_path(str(self.wad_path))
+        self._game.set_doom_scenario_path(str(Path(self.wad_path).resolve()))  # the engine starts elsewhere
         self._game.set_window_visible(False)
         self._game.set_sound_enabled(False)
         self._game.set_screen_resolution(getattr(vizdoom.ScreenResolution, str(screen_resolution)))
@@ -115,7 +140,10 @@ class DoomEnv(gym.Env[np.ndarray, np.int64]):
         )
         self._game.set_available_game_variables(list(self._variables))
         self._game.set_episode_timeout(0)  # truncation is counted in step(), see the class docstring
-        self._engine_call(self._game.init)
+        home = engine_home()
+        self._game.set_doom_config_path(str(home / "_vizdoom.ini"))
+        with _working_directory(home):  # the engine writes its _vizdoom/ folder where it starts
+            self._engine_call(self._game.init)
         self._closed = False
         self._needs_reset = True
         self._frame_rgb: np.ndarray | None = None

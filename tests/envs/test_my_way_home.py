@@ -22,6 +22,7 @@ from sb3_ar4e.envs import (
     patched_wad_path,
     read_map_geometry,
 )
+from sb3_ar4e.envs.doom_env import engine_home
 from sb3_ar4e.envs.vizdoom_import import import_vizdoom
 
 MOVE_FORWARD, TURN_RIGHT, TURN_LEFT, NOOP = range(4)
@@ -226,3 +227,13 @@ def test_missing_vizdoom_says_how_to_install(monkeypatch: pytest.MonkeyPatch) ->
         import_vizdoom()
     with pytest.raises(ImportError, match="pip install vizdoom"):
         MyWayHomeEnv("dense")
+
+
+def test_the_engine_leaves_the_working_directory_alone(make_env: Callable, tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    env = make_env("dense")
+    env.reset(seed=0)
+    env.step(0)
+    env.close()
+    assert list(tmp_path.iterdir()) == [] and os.getcwd() == str(tmp_path)
+    assert (engine_home() / "_vizdoom.ini").is_file()  # the engine's ini and _vizdoom/ live in the cache
