@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import datetime
+import os
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -14,6 +15,22 @@ from stable_baselines3.common.callbacks import BaseCallback, ProgressBarCallback
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 
 PROGRESS_MODES: tuple[str, ...] = ("auto", "bar", "lines", "none")
+
+
+def write_or_go_quiet(line: str, stream: TextIO | None = None) -> None:
+    """Print a progress line; if the reader went away (``train ... | head``), send stdout to /dev/null and go
+    on training: a closed pipe must not kill a run (the CLI's own messages would hit it next).
+
+    :param line: the line
+    :param stream: where to write (default stdout)
+    """
+    try:
+        print(line, file=stream or sys.stdout, flush=True)
+    except BrokenPipeError:
+        if stream is None or stream is sys.stdout:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())  # Python flushes stdout again at exit
+            os.close(devnull)
 
 
 def final_step(model: object, num_timesteps: int, total_timesteps: int) -> int:
@@ -128,12 +145,11 @@ class ProgressLogLines(BaseCallback):
         left = max(0, self.total_timesteps - self.num_timesteps)
         eta = str(datetime.timedelta(seconds=round(left / rate))) if rate > 0 else "?"
         percent = self.num_timesteps / self.total_timesteps if self.total_timesteps else 1.0
-        print(
+        line = (
             f"step {self.num_timesteps}/{self.total_timesteps} ({percent:.0%}) | {rate:.0f} steps/s | "
-            f"{self.episode_log.n_episodes} episodes | {progress_text(self.episode_log)} | ETA {eta}",
-            file=self.stream or sys.stdout,
-            flush=True,
+            f"{self.episode_log.n_episodes} episodes | {progress_text(self.episode_log)} | ETA {eta}"
         )
+        write_or_go_quiet(line, self.stream)
 
 
 def make_progress_callback(mode: str, episode_log: EpisodeLogCallback, total_timesteps: int) -> BaseCallback | None:
@@ -193,6 +209,6 @@ def episode_progress(
 
         def write(done: int, successes: int, total: int) -> None:
             if done % every == 0 or done == total:
-                print(f"episode {done}/{total} | success {successes}/{done}", file=stream or sys.stdout, flush=True)
+                write_or_go_quiet(f"episode {done}/{total} | success {successes}/{done}", stream)
 
         yield write

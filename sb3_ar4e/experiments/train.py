@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import os
+import shutil
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -33,8 +34,8 @@ from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.progress import make_progress_callback
 from sb3_ar4e.experiments.reporting import ReportCallback, ReportFn
-from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config, write_run_config
-from sb3_ar4e.experiments.summary import write_summary
+from sb3_ar4e.experiments.run_dir import RunPaths, read_run_config, write_run_config
+from sb3_ar4e.experiments.summary import SUMMARY_FILE, write_summary
 from sb3_ar4e.shared_features import share_forward_model
 
 
@@ -89,16 +90,24 @@ def _checkpoint_to_resume(config: TrainConfig, paths: RunPaths, resume: bool | s
     to resume from (None for a new run)."""
     if resume is False:
         if paths.root.is_dir() and any(paths.root.iterdir()):
+            state = (
+                "" if latest_checkpoint(paths.root) else ", stopped before its first checkpoint (resume starts it over)"
+            )
             raise FileExistsError(
-                f"{paths.root} already holds a run; resume it (resume=True, --resume) or pick another directory"
+                f"{paths.root} already holds a run{state}; resume it (resume=True, --resume) or pick another directory"
             )
         if config.init_from:
             resolve_checkpoint(config.init_from)  # names a bad --init-from before the new run exists
         return None
     read_run_config(paths.root).check_resumable(config, paths.root)
-    start = latest_checkpoint(paths.root) if resume is True else resolve_checkpoint(resume)
-    if start is None:
-        raise RunDirError(f"{paths.root} has no checkpoint to resume from (it was stopped before its first one)")
+    if resume is not True:
+        return resolve_checkpoint(resume)
+    start = latest_checkpoint(paths.root)
+    if start is None:  # stopped before its first checkpoint: nothing to keep, so it starts over
+        for log in (paths.episodes, paths.positions, paths.root / SUMMARY_FILE):
+            log.unlink(missing_ok=True)
+        shutil.rmtree(paths.tensorboard, ignore_errors=True)
+        shutil.rmtree(paths.checkpoints, ignore_errors=True)  # unfinished temporary folders only
     return start
 
 

@@ -34,6 +34,7 @@ from sb3_ar4e.experiments import (
 )
 from sb3_ar4e.experiments.builders import algorithm_class
 from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, NOVELTY_FILE, read_checkpoint_state
+from sb3_ar4e.experiments.run_dir import write_run_config
 from tests.experiments.conftest import tiny_config
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -344,3 +345,31 @@ def test_lifelong_counts_are_checkpointed_and_resumed_with_threaded_envs_and_bac
     assert (
         sum(th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["lifelong_counts"].values()) == 120
     )
+
+
+def test_a_closed_stdout_does_not_stop_training(tmp_path):
+    command = [sys.executable, "-m", "sb3_ar4e", "train", "--timesteps", "120", "--n-envs", "2", "--device", "cpu"]
+    command += ["--checkpoint-freq", "40", "--logdir", str(tmp_path), "--progress", "lines"]
+    command += ["--set", 'env_kwargs={"episode_timeout": 120}']
+    environment = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO_ROOT), os.environ.get("PYTHONPATH", "")])}
+    process = subprocess.Popen(command, env=environment, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        process.stdout.readline()  # like `train ... | head -1`: read a line, then close the pipe
+        process.stdout.close()
+        _, err = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    assert process.returncode == 0, err.decode()
+    assert read_checkpoint_state(latest_checkpoint(tmp_path / "ar4e-dense-s0")).num_timesteps == 120
+
+
+def test_a_run_stopped_before_its_first_checkpoint_starts_over_on_resume(tmp_path):
+    config = tiny_config(tmp_path, total_timesteps=80)
+    run_dir = tmp_path / "stopped"
+    write_run_config(run_dir, config)
+    (run_dir / "episodes.csv").write_text("step,extrinsic_return\n999,1.0\n")  # rows of the lost start
+    with pytest.raises(FileExistsError, match="stopped before its first checkpoint"):
+        train(config, run_dir, progress="none")
+    train(config, run_dir, resume=True, progress="none")
+    assert read_checkpoint_state(latest_checkpoint(run_dir)).num_timesteps == 80
+    assert 999 not in read_episodes(run_dir / "episodes.csv")["step"]
