@@ -88,7 +88,9 @@ def read_run_config(run_dir: str | os.PathLike) -> TrainConfig:
     try:
         values = json.loads(paths.config.read_text())
     except FileNotFoundError:
-        raise RunDirError(f"{run_dir} is not a run directory: it has no config.json") from None
+        runs = sorted(child.name for child in paths.root.iterdir() if (child / paths.config.name).is_file())
+        hint = f"; it holds runs ({', '.join(runs[:3])}{', ...' if len(runs) > 3 else ''}): pass them, e.g. {run_dir}/*"
+        raise RunDirError(f"{run_dir} is not a run directory: it has no config.json{hint if runs else ''}") from None
     except (OSError, json.JSONDecodeError) as error:
         raise RunDirError(f"{run_dir}: cannot read {paths.config.name}: {error}") from error
     try:

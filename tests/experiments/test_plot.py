@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sb3_ar4e.experiments import RunDirError, plot_arm_responses, plot_learning_curves, plot_runs
-from sb3_ar4e.experiments.plotting.curves import on_grid, rolling_mean
+from sb3_ar4e.experiments.plotting.curves import learning_curves_figure, on_grid, rolling_mean
 from sb3_ar4e.experiments.run_dir import read_run_config, write_run_config
 from tests.experiments.conftest import make_synthetic_run
 
@@ -82,3 +82,21 @@ def test_a_maze_run_gets_its_own_column_and_a_map_of_its_rooms(tmp_path):
     written = plot_runs([run_dir], tmp_path / "plots", kinds=["curves", "map"])
     assert [path.name for path in written] == ["curves.png", f"map-{run_dir.name}.png"]
     assert all(path.stat().st_size > 10_000 for path in written)
+
+
+def test_short_runs_get_whole_step_ticks_no_empty_legend_and_an_honest_window(tmp_path):
+    empty = make_synthetic_run(tmp_path, "ar4e", 0, n_episodes=0)
+    figure = learning_curves_figure([empty], window=100)
+    figure.canvas.draw()  # tick labels are made at draw time
+    labels = [tick.get_text() for axis in figure.axes for tick in axis.get_xticklabels()]
+    assert labels and not any("m" in label for label in labels)  # no "200m" steps
+    assert not figure.legends
+    short = make_synthetic_run(tmp_path, "icm", 0, n_episodes=4)
+    figure = learning_curves_figure([short], window=100)
+    assert figure.axes[1].get_ylabel() == "success ratio (last 4 episodes)" and len(figure.legends) == 1
+
+
+def test_a_folder_of_runs_is_named_with_a_hint(tmp_path):
+    make_synthetic_run(tmp_path / "runs", "ar4e", 0)
+    with pytest.raises(RunDirError, match=r"it holds runs \(ar4e-dense-s0\): pass them, e.g. .*runs/\*"):
+        plot_runs([tmp_path / "runs"], tmp_path / "out")

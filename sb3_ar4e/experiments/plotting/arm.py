@@ -79,7 +79,13 @@ def plot_arm_responses(run_dir: str | os.PathLike, out_path: str | os.PathLike) 
         axes[code, 0].set_ylabel(f"({'abcdefgh'[code]}) {names[code]}", fontsize="small")
     figure.colorbar(image, ax=axes, shrink=0.8, label="ARM response")
     step = read_checkpoint_state(checkpoint).num_timesteps
-    figure.suptitle(f"Action Representation Module responses, {Path(run_dir).name} at step {step:,}")
+    height, width = responses.shape[2:]
+    figure.suptitle(
+        f"Action Representation Module responses, {Path(run_dir).name} at step {step:,}\n"
+        f"rows: the action code fed in; columns: the {n_channels} output channels of the ARM's last conv "
+        f"({height}x{width}, Conv2's grid), which join the frame's Conv2 features",
+        fontsize="small",
+    )
     out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(out_path, dpi=110)

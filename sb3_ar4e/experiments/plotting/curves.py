@@ -100,6 +100,20 @@ def plot_learning_curves(
     :param n_points: grid steps the seeds are averaged at
     :return: ``out_path``
     """
+    figure = learning_curves_figure(run_dirs, window, n_points)
+    out_path = Path(out_path)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(out_path, dpi=110)
+    return out_path
+
+
+def learning_curves_figure(run_dirs: Sequence[str | os.PathLike], window: int = 100, n_points: int = 200) -> Figure:
+    """The figure of :func:`plot_learning_curves`.
+
+    :param run_dirs: run directories (any methods, settings and seeds)
+    :param window: episodes in each run's rolling mean
+    :param n_points: grid steps the seeds are averaged at
+    """
     runs = [read_run_curves(run_dir, window) for run_dir in run_dirs]
     for run, label in zip(runs, distinguishing_labels([read_run_config(d) for d in run_dirs]), strict=True):
         run.label = label
@@ -139,21 +153,22 @@ def plot_learning_curves(
                     axis.fill_between(grid, low, high, color=colours[label], alpha=0.2, linewidth=0)
         top.set_title(f"({'abcd'[column]}) {setting.replace('_', ' ')}")
         top.set_ylabel("extrinsic return per episode")
-        bottom.set_ylabel(f"success ratio (last {window} episodes)")
+        longest = max((len(run.steps) for run in runs if run.setting == setting), default=0)
+        bottom.set_ylabel(f"success ratio (last {min(window, longest) or window} episodes)")
         bottom.set_ylim(-0.02, 1.02)
         bottom.set_xlabel("env steps")
         bottom.set_xlim(left=0)
         for axis in (top, bottom):
             axis.grid(alpha=0.3)
             axis.xaxis.set_major_formatter(EngFormatter(sep=""))  # 20k, 2M
-            axis.xaxis.set_major_locator(MaxNLocator(5))
+            axis.xaxis.set_major_locator(MaxNLocator(5, integer=True))  # no "200m" steps on a short run
         if not top.lines:
             top.text(0.5, 0.5, "no finished episode yet", transform=top.transAxes, ha="center", color="0.4")
     handles = {line.get_label(): line for axis in axes[0] for line in axis.lines}  # each label once
     # as many columns as the longest label leaves room for (about 11 characters per inch at this size)
     fit = int(figure.get_figwidth() * 11 / max([len(label) + 4 for label in handles] or [1]))
-    figure.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=max(1, min(len(handles), fit)))
-    out_path = Path(out_path)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(out_path, dpi=110)
-    return out_path
+    if handles:  # no empty legend box when no run has finished an episode
+        figure.legend(
+            handles.values(), handles.keys(), loc="outside lower center", ncols=max(1, min(len(handles), fit))
+        )
+    return figure
