@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from sb3_ar4e.envs.doom_env import DEFAULT_ACTIONS, EPISODE_TIMEOUT_TICS, DoomEnv
+from sb3_ar4e.envs.doom_env import DEFAULT_ACTIONS, EPISODE_TIMEOUT_TICS, DoomEnv, EngineError
 from sb3_ar4e.envs.maze import MAZE_SIZES, MazeLayout, make_maze_layout, maze_wad_path, parse_maze_size
 from sb3_ar4e.envs.maze_env import MazeEnv
 from sb3_ar4e.envs.my_way_home import MyWayHomeEnv
@@ -72,6 +72,7 @@ __all__ = [
     "VERY_SPARSE_SPAWN_POSITION",
     "VERY_SPARSE_SPAWN_TID",
     "DoomEnv",
+    "EngineError",
     "MapGeometry",
     "MapThing",
     "MazeEnv",

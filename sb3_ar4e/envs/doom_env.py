@@ -37,6 +37,12 @@ _ENGINE_ERROR_NAMES = (
 )
 
 _Result = TypeVar("_Result")
+
+
+class EngineError(RuntimeError):
+    """A ViZDoom engine process of an env died or failed; the message names the env."""
+
+
 _CHDIR_LOCK = threading.Lock()  # the working directory is the process's: one engine start at a time
 
 
@@ -167,12 +173,12 @@ class DoomEnv(gym.Env[np.ndarray, np.int64]):
         raise NotImplementedError
 
     def _engine_call(self, function: Callable[..., _Result], *args: Any) -> _Result:
-        """Call into the engine, turning a dead engine process into a RuntimeError that names the env."""
+        """Call into the engine, turning a dead engine process into an :class:`EngineError` naming the env."""
         try:
             return function(*args)
         except self._engine_errors as error:
             self._needs_reset = True
-            raise RuntimeError(
+            raise EngineError(
                 f"{self!r}: the ViZDoom engine process failed or exited ({type(error).__name__}: {error}); "
                 "close this env and make a new one"
             ) from error

@@ -12,7 +12,7 @@ from typing import Any
 
 import sb3_ar4e
 from sb3_ar4e.curiosity import LOSS_ROWS
-from sb3_ar4e.envs import SETTINGS
+from sb3_ar4e.envs import SETTINGS, EngineError
 from sb3_ar4e.experiments.config import (
     ALGORITHMS,
     METHODS,
@@ -165,6 +165,9 @@ def run_train(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         print(f"Resume with: python -m sb3_ar4e train --resume {run_dir}", file=sys.stderr)
         return 130
+    except EngineError as error:
+        print(f"error: {error}\nResume with: python -m sb3_ar4e train --resume {run_dir}", file=sys.stderr)
+        return 1
     paths = RunPaths.of(run_dir)
     print(
         f"Done. Run directory: {run_dir}/\n"

@@ -18,6 +18,7 @@ from stable_baselines3.common.logger import configure
 
 from sb3_ar4e.callback import AR4ECallback
 from sb3_ar4e.curiosity import CuriosityModule
+from sb3_ar4e.envs import EngineError
 from sb3_ar4e.experiments.builders import make_curiosity_module, make_env, make_model, make_training_env
 from sb3_ar4e.experiments.checkpoints import (
     MODEL_FILE,
@@ -162,6 +163,7 @@ def train(
     :param verbose: 1 also prints SB3's log tables
     :raises ConfigMismatchError: on a resume whose config differs in a field that changes what is learnt
     :raises KeyboardInterrupt: after writing a checkpoint
+    :raises EngineError: when an env's ViZDoom engine died, after writing a checkpoint (``resume`` goes on)
     :return: the run directory
     """
     config = config.resolved()
@@ -233,6 +235,11 @@ def train(
             path = checkpointer.checkpoint()
             print(f"\nInterrupted at step {model.num_timesteps}: checkpoint written to {path}", flush=True)
             raise
+        except EngineError as error:  # the policy and module are whole (updates finish before envs step)
+            path = checkpointer.checkpoint()
+            raise EngineError(
+                f"{error}\nStopped at step {model.num_timesteps}: checkpoint written to {path}"
+            ) from error
     finally:
         if episode_log is not None:
             episode_log.close()

@@ -22,6 +22,7 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 
 from sb3_ar4e import AR4ERewardWrapper, CuriosityModule
 from sb3_ar4e.callback import find_reward_wrapper
+from sb3_ar4e.envs import EngineError
 from sb3_ar4e.experiments import (
     RunDirError,
     TrainingReport,
@@ -373,3 +374,40 @@ def test_a_run_stopped_before_its_first_checkpoint_starts_over_on_resume(tmp_pat
     train(config, run_dir, resume=True, progress="none")
     assert read_checkpoint_state(latest_checkpoint(run_dir)).num_timesteps == 80
     assert 999 not in read_episodes(run_dir / "episodes.csv")["step"]
+
+
+class KillAnEngine(BaseCallback):
+    """SIGKILLs one of the run's ViZDoom engines once the run reaches ``at_step``."""
+
+    def __init__(self, engines: set[int], at_step: int) -> None:
+        super().__init__()
+        self.engines, self.at_step, self.killed_at = engines, at_step, None
+
+    def _on_step(self) -> bool:
+        if self.killed_at is None and self.num_timesteps >= self.at_step:
+            os.kill(min(self.engines), signal.SIGKILL)
+            self.killed_at = self.num_timesteps
+            time.sleep(0.2)  # let the engine go before the next step
+        return True
+
+
+def test_a_dead_engine_stops_the_run_with_a_checkpoint_and_the_resume_goes_on(tmp_path, child_pids):
+    config = tiny_config(tmp_path, total_timesteps=120)
+    before = child_pids()
+    killer = KillAnEngine(set(), at_step=50)
+
+    class FindEngines(BaseCallback):
+        def _on_training_start(self) -> None:
+            killer.engines.update(child_pids() - before)
+
+        def _on_step(self) -> bool:
+            return True
+
+    with pytest.raises(EngineError, match=r"ViZDoom engine.*\nStopped at step \d+: checkpoint written"):
+        train(config, progress="none", callbacks=[FindEngines(), killer])
+    run_dir = tmp_path / "ar4e-dense-s0"
+    stopped_at = read_checkpoint_state(latest_checkpoint(run_dir)).num_timesteps
+    assert len(killer.engines) == 2 and stopped_at >= killer.killed_at >= 50  # no step before the kill is lost
+    assert not any(is_running(pid) for pid in killer.engines)
+    train(config, run_dir, resume=True, progress="none")
+    assert read_checkpoint_state(latest_checkpoint(run_dir)).num_timesteps >= 120
