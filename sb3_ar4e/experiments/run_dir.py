@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -74,6 +75,25 @@ def write_run_config(run_dir: str | os.PathLike, config: TrainConfig) -> Path:
     path = RunPaths.of(run_dir).config
     write_atomic(path, config.to_json())
     return path
+
+
+def check_writable(run_dir: str | os.PathLike) -> None:
+    """Write and delete a probe file where the run directory is or will be, so that an unwritable or full
+    logdir is named before any env starts (permission bits alone say nothing to root).
+
+    :param run_dir: the run directory, existing or not
+    :raises RunDirError: naming the folder and the system's reason
+    """
+    folder = Path(run_dir).absolute()
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    try:
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".write-probe-") as probe:
+            probe.write(b"\0" * 4096)
+            probe.flush()
+            os.fsync(probe.fileno())
+    except OSError as error:
+        raise RunDirError(f"cannot write the run directory {run_dir} (in {folder}): {error}") from error
 
 
 def read_run_config(run_dir: str | os.PathLike) -> TrainConfig:

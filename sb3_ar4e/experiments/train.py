@@ -35,7 +35,7 @@ from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.progress import make_progress_callback
 from sb3_ar4e.experiments.reporting import ReportCallback, ReportFn
-from sb3_ar4e.experiments.run_dir import RunPaths, read_run_config, write_run_config
+from sb3_ar4e.experiments.run_dir import RunPaths, check_writable, read_run_config, write_run_config
 from sb3_ar4e.experiments.summary import SUMMARY_FILE, write_summary
 from sb3_ar4e.shared_features import share_forward_model
 
@@ -174,6 +174,7 @@ def train(
         )
     paths = RunPaths.of(run_dir if run_dir is not None else default_run_dir(config))
     start = _checkpoint_to_resume(config, paths, resume)
+    check_writable(paths.root)
     th.set_num_threads(config.torch_threads)
     state = read_checkpoint_state(start) if start is not None else None
     if state is not None and config.total_timesteps < state.num_timesteps:

@@ -411,3 +411,35 @@ def test_a_dead_engine_stops_the_run_with_a_checkpoint_and_the_resume_goes_on(tm
     assert not any(is_running(pid) for pid in killer.engines)
     train(config, run_dir, resume=True, progress="none")
     assert read_checkpoint_state(latest_checkpoint(run_dir)).num_timesteps >= 120
+
+
+def test_an_unwritable_logdir_is_named_before_any_engine_starts(tmp_path, child_pids):
+    (tmp_path / "a-file").write_text("not a folder")
+    before = child_pids()
+    with pytest.raises(RunDirError, match="cannot write the run directory .*a-file"):
+        train(tiny_config(tmp_path / "a-file" / "runs"), progress="none")
+    assert child_pids() == before
+
+
+def test_a_failed_checkpoint_write_keeps_the_last_good_one(tmp_path, monkeypatch):
+    from sb3_ar4e.experiments import checkpoints
+
+    writes = []
+
+    def rng_state_on_a_full_disk() -> dict:
+        writes.append(1)
+        if len(writes) == 2:
+            raise OSError(28, "No space left on device")
+        return real_rng_state()
+
+    real_rng_state = checkpoints.rng_state
+    monkeypatch.setattr(checkpoints, "rng_state", rng_state_on_a_full_disk)
+    config = tiny_config(tmp_path, total_timesteps=120)
+    with pytest.raises(OSError, match="No space left"):
+        train(config, progress="none")
+    run_dir = tmp_path / "ar4e-dense-s0"
+    assert latest_checkpoint(run_dir).name == "step-0000000040"
+    assert sorted(p.name for p in (run_dir / "checkpoints").iterdir()) == ["latest", "step-0000000040"]
+    monkeypatch.setattr(checkpoints, "rng_state", real_rng_state)
+    train(config, run_dir, resume=True, progress="none")
+    assert read_checkpoint_state(latest_checkpoint(run_dir)).num_timesteps == 120
