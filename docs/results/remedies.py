@@ -4,6 +4,8 @@ turn over r_i of a forward move, and success, for the runs kept under docs/resul
     python docs/results/remedies.py collect RUN_DIR ...   # keep config.json, episodes.csv, summary.json (50k windows)
     python docs/results/remedies.py table                 # the markdown table of docs/results.md
     python docs/results/remedies.py figure                # docs/results/remedies.png
+    python docs/results/remedies.py figure --prefix ar4e-sparse-act-ep-s0 ar4e-sparse-act-ep-s1 ar4e-sparse-act-s \
+        ar4e-sparse-bal ar4e-sparse-life --out docs/results/coverage.png   # the coverage screens
 """
 
 from __future__ import annotations
@@ -62,15 +64,21 @@ def _cell(value: float | None, digits: int = 2) -> str:
     return "-" if value is None else f"{value:.{digits}f}"
 
 
-def table(prefix: str = "") -> str:
-    """:param prefix: only the runs whose name starts with it
+def kept_runs(prefixes: tuple[str, ...] = ("",)) -> list[Path]:
+    """:param prefixes: keep the runs whose name starts with any of them
+    :return: the kept runs, sorted by name"""
+    return sorted(r for r in HERE.iterdir() if r.name.startswith(prefixes))
+
+
+def table(prefixes: tuple[str, ...] = ("",)) -> str:
+    """:param prefixes: only the runs whose name starts with one of them
     :return: one markdown row per run and 100k steps"""
     lines = [
         "| run | task | steps | success | cells / ep (x random) | turns | r_i turn / forward | r_i per step "
         "| inverse acc. |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for run in sorted(r for r in HERE.iterdir() if r.name.startswith(prefix)):
+    for run in kept_runs(prefixes):
         where = task(run)
         for row in windows(run):
             if row["until_step"] % 100_000:
@@ -86,10 +94,11 @@ def table(prefix: str = "") -> str:
     return "\n".join(lines)
 
 
-def figure(path: Path) -> Path:
+def figure(path: Path, prefixes: tuple[str, ...] = ("ar4e",)) -> Path:
     """Turn share, cells per episode over a random agent's and r_i turn/forward against steps, a line per run.
 
     :param path: the PNG to write
+    :param prefixes: draw the runs whose name starts with one of them
     :return: ``path``
     """
     panels = (
@@ -99,7 +108,7 @@ def figure(path: Path) -> Path:
     )
     fig = Figure(figsize=(15, 4.2), layout="constrained")
     axes = fig.subplots(1, len(panels))
-    for run in sorted(r for r in HERE.iterdir() if r.name.startswith("ar4e")):
+    for run in kept_runs(prefixes):
         rows = windows(run)
         for row in rows:
             cells = row["cells_per_episode"]
@@ -122,15 +131,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("command", choices=("collect", "table", "figure"))
     parser.add_argument("runs", nargs="*", type=Path)
-    parser.add_argument("--prefix", default="", help="table: only runs whose name starts with it")
+    parser.add_argument("--prefix", nargs="+", default=None, help="only runs whose name starts with one of these")
+    parser.add_argument("--out", type=Path, default=HERE.parent / "remedies.png", help="figure: the PNG to write")
     args = parser.parse_args()
     if args.command == "collect":
         for run in args.runs:
             print(collect(run))
     elif args.command == "table":
-        print(table(args.prefix))
+        print(table(tuple(args.prefix or ("",))))
     else:
-        print(figure(HERE.parent / "remedies.png"))
+        print(figure(args.out, tuple(args.prefix or ("ar4e",))))
 
 
 if __name__ == "__main__":

@@ -45,3 +45,19 @@ def interrupts_held() -> Iterator[None]:
             signal.signal(signum, handler)
         for signum in dict.fromkeys(pending):  # each held signal once, in the order it came
             signal.raise_signal(signum)
+
+
+@contextlib.contextmanager
+def handlers_restored() -> Iterator[None]:
+    """Put SIGINT's and SIGTERM's handlers back as they were after the block: Ray Tune's ``fit`` installs its
+    own and leaves them, so a later Ctrl-C would only "end the Tune run" that already ended."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {signum: signal.getsignal(signum) for signum in HELD_SIGNALS}
+    try:
+        yield
+    finally:
+        for signum, handler in previous.items():
+            if handler is not None:  # None: set outside Python; nothing to put back
+                signal.signal(signum, handler)

@@ -32,6 +32,9 @@ def test_a_held_sigterm_reaches_the_training_handler():
 class SignalledMidSave:
     """A model whose ``save`` gets SIGTERM half-way through its file, as the CI run's trainer did."""
 
+    def get_env(self) -> None:
+        return None
+
     def save(self, path: Path) -> None:
         with open(path, "wb") as file:
             file.write(b"first half ")

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_ar4e.atomic import write_atomic
+from sb3_ar4e.experiments.signals import handlers_restored
 from sb3_ar4e.experiments.study.spec import StudyError, StudyPaths, StudySpec, read_spec, write_spec
 
 INSTALL_HINT = 'pip install "sb3-ar4e[study]"  (or: pip install "ray[tune]>=2.41")'
@@ -68,11 +69,12 @@ def ray_session(address: str | None = None, num_cpus: int | None = None) -> Iter
         yield
         return
     local = address is None and not os.environ.get("RAY_ADDRESS")
-    ray.init(address=address, num_cpus=num_cpus if local else None, include_dashboard=False if local else None)
-    try:
-        yield
-    finally:
-        ray.shutdown()
+    with handlers_restored():  # ray.init installs a SIGTERM handler that outlives ray.shutdown
+        ray.init(address=address, num_cpus=num_cpus if local else None, include_dashboard=False if local else None)
+        try:
+            yield
+        finally:
+            ray.shutdown()
 
 
 def _trainable(paths: StudyPaths, spec: StudySpec) -> Any:
@@ -192,7 +194,8 @@ def run_study(
         else:  # a new study, or one stopped before Tune saved its first state
             write_spec(paths.root, spec)
             tuner = _new_tuner(paths, spec)
-        results = tuner.fit()
+        with handlers_restored():
+            results = tuner.fit()
     budgets = {name: config.total_timesteps for name, config in zip(spec.names(), spec.configs, strict=True)}
     outcomes = [_outcome(result, budgets) for result in results]
     order = {name: index for index, name in enumerate(spec.names())}

@@ -5,6 +5,7 @@ while the others finish."""
 from __future__ import annotations
 
 import json
+import signal
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -15,6 +16,7 @@ ray = pytest.importorskip("ray")
 from sb3_ar4e.experiments import TrainConfig, read_episodes  # noqa: E402 - after the skip
 from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, read_checkpoint_state  # noqa: E402
 from sb3_ar4e.experiments.cli import main  # noqa: E402
+from sb3_ar4e.experiments.signals import handlers_restored  # noqa: E402
 from sb3_ar4e.experiments.study import StudySpec, read_outcomes, run_study, write_report  # noqa: E402
 from tests.experiments.conftest import SHORT_EPISODES, run_cli  # noqa: E402
 
@@ -26,9 +28,10 @@ TINY += ["--set", f"env_kwargs={json.dumps(SHORT_EPISODES)}", "--set", 'device="
 @pytest.fixture(scope="module", autouse=True)
 def local_ray() -> Iterator[None]:
     """One local Ray for the module; the study code uses it instead of starting its own."""
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
-    yield
-    ray.shutdown()
+    with handlers_restored():  # Ray's SIGTERM handler would outlive the module
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, configure_logging=False)
+        yield
+        ray.shutdown()
 
 
 def snapshot(folder: Path) -> dict[str, tuple[int, int]]:
@@ -102,7 +105,9 @@ def test_failing_trial_is_reported_with_its_error_and_the_others_finish(tmp_path
         device="cpu",
         env_kwargs={**SHORT_EPISODES, "no_such_option": 1},
     )
+    handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     outcomes = run_study(tmp_path, StudySpec([good, bad], cpus_per_trial=1, window=1))
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers  # Tune's are gone
     by_name = {outcome.name: outcome for outcome in outcomes}
     assert by_name["none-dense-s0"].status == "finished" and by_name["none-dense-s0"].metrics["steps"] == 60
     assert by_name["none-dense-s1"].status == "error"
