@@ -4,5 +4,14 @@ from sb3_ar4e.curiosity.ar4e import LOSS_ROWS, AR4EModule, parse_loss_row
 from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.icm import ICMModule
 from sb3_ar4e.curiosity.loss import CuriosityLoss
+from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 
-__all__ = ["LOSS_ROWS", "AR4EModule", "CuriosityLoss", "CuriosityModule", "ICMModule", "parse_loss_row"]
+__all__ = [
+    "LOSS_ROWS",
+    "AR4EModule",
+    "CuriosityLoss",
+    "CuriosityModule",
+    "EpisodicNovelty",
+    "ICMModule",
+    "parse_loss_row",
+]
