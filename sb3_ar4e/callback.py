@@ -103,6 +103,8 @@ class AR4ECallback(BaseCallback):
     def _on_training_start(self) -> None:
         if self.load_path is not None and os.path.exists(self.load_path):
             self.module.restore(self.load_path)
+            if self._executor is not None:  # the rewards' copy was taken before the load
+                self.wrapper.reward_stream.network.load_state_dict(self.module.state_dict())
             if self.verbose:
                 print(f"AR4ECallback: loaded the curiosity module from {self.load_path}")
 

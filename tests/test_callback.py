@@ -123,3 +123,17 @@ def test_background_training_refuses_a_forward_model_shared_with_the_policy(make
     )
     with pytest.raises(ValueError, match="shares its forward model with the policy"):
         model.learn(8, callback=AR4ECallback(train_in_background=True))
+
+
+def test_background_training_pays_rewards_from_a_module_loaded_at_the_start(make_venv, tmp_path):
+    venv = make_venv()
+    saved = ICMModule(venv.observation_space, venv.action_space)
+    for parameter in saved.parameters():
+        parameter.data.add_(0.5)  # weights no fresh module has
+    saved.save(tmp_path / "curiosity.pt")
+    env = AR4ERewardWrapper(venv, module=ICMModule(venv.observation_space, venv.action_space))
+    callback = AR4ECallback(load_path=tmp_path / "curiosity.pt", train_in_background=True)
+    callback.init_callback(A2C("CnnPolicy", env, n_steps=4, policy_kwargs=POLICY))
+    callback.on_training_start({}, {})
+    for a, b in zip(saved.parameters(), env.reward_stream.network.parameters(), strict=True):
+        assert th.equal(a, b)
