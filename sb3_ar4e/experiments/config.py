@@ -188,7 +188,9 @@ class TrainConfig:
         reward. Measured: a turn's error is about 1.6-2x a forward move's, and only ``"action"`` stopped the agent
         turning more than 60% of the time
     :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"`` (default): multiply r_i by 1 / sqrt(visits
-        of s_t+1's coarse code in the episode) (RIDE's episodic count)
+        of s_t+1's coarse code in the episode) (RIDE's episodic count). Measured: it makes the maze agent explore
+        (1.39x a random agent's cells at 600k, 1.08x without), but on sparse MyWayHome it keeps the agent in its
+        start room after 400k (a corridor's walls share few codes): 0.97-1.12x at 600k, 1.74-1.75x without
     :param lifelong_novelty: also divide r_i by sqrt(visits of s_t+1's code over the whole run) (Tang et al.'s
         count bonus); needs ``episodic_novelty``
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
