@@ -22,9 +22,10 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_ar4e.atomic import write_atomic
+from sb3_ar4e.callback import find_reward_wrapper
 from sb3_ar4e.curiosity import CuriosityModule
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.experiments.builders import algorithm_class
@@ -32,7 +33,6 @@ from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
 from sb3_ar4e.experiments.signals import interrupts_held
-from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
 NOVELTY_FILE = "novelty.pt"
@@ -118,12 +118,11 @@ def lifelong_novelty(env: VecEnv | None) -> EpisodicNovelty | None:
 
     :param env: a VecEnv chain, or None
     """
-    while isinstance(env, VecEnvWrapper):
-        if isinstance(env, AR4ERewardWrapper):
-            novelty = env.episodic_novelty
-            return novelty if novelty is not None and novelty.lifelong else None
-        env = env.venv
-    return None
+    try:
+        novelty = find_reward_wrapper(env).episodic_novelty
+    except ValueError:  # no curiosity wrapper: a run without curiosity
+        return None
+    return novelty if novelty is not None and novelty.lifelong else None
 
 
 def read_checkpoint_state(directory: str | os.PathLike) -> CheckpointState:

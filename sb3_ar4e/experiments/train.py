@@ -87,8 +87,9 @@ def initialise_from(model: BaseAlgorithm, module: CuriosityModule | None, config
 
 
 def _checkpoint_to_resume(config: TrainConfig, paths: RunPaths, resume: bool | str | os.PathLike) -> Path | None:
-    """Check the run directory for a new run or a resume, before anything is written; return the checkpoint
-    to resume from (None for a new run)."""
+    """Check the run directory for a new run or a resume, before anything else is written; return the
+    checkpoint to resume from (None for a new run, or for a resume of a run stopped before its first
+    checkpoint, whose logs are then cleared so it starts over)."""
     if resume is False:
         if paths.root.is_dir() and any(paths.root.iterdir()):
             state = (
