@@ -144,7 +144,9 @@ class AR4ECallback(BaseCallback):
         names = action_names(self.wrapper)
         for name, value in zip(names, self.wrapper.pop_intrinsic_by_action(), strict=True):
             if np.isfinite(value):
-                self.logger.record(f"curiosity/intrinsic_reward_by_action/{name}", float(value))
+                # too long for SB3's stdout table, whose truncated names would collide (TURN_LEFT, TURN_RIGHT)
+                key = f"curiosity/intrinsic_reward_by_action/{name}"
+                self.logger.record(key, float(value), exclude="stdout")
 
     def _on_training_end(self) -> None:
         self.wait_for_training()

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
-from sb3_ar4e.curiosity import AR4EModule, CuriosityModule
+from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.curiosity.spaces import spaces_match
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
@@ -28,9 +30,14 @@ class AR4ERewardWrapper(VecEnvWrapper):
     :class:`~sb3_ar4e.VecTimeoutAsTerminal`.
 
     :param venv: a VecEnv with image observations and ``Discrete`` actions
-    :param module: the curiosity module; default an :class:`~sb3_ar4e.AR4EModule` built from the env's
-        spaces, with the env's ``noop_action`` attribute when it has one
+    :param module: the curiosity module, or the name of one to build from the env's spaces, ``"ar4e"`` or
+        ``"icm"`` (how a hyper-parameter file picks it); default an :class:`~sb3_ar4e.AR4EModule`. A built AR4E
+        module gets the env's ``noop_action`` attribute when it has one
+    :param module_kwargs: keyword arguments of the module to build (eta, beta, learning_rate, ...); only with a
+        name or no module
     :param intrinsic_only: give the agent r_i only, no extrinsic reward (self-supervised pre-training)
+    :param extrinsic_only: give the extrinsic reward only; r_i is still computed and in ``info`` (watching or
+        evaluating an agent, whose score is the game's)
     :param record_transitions: keep the transitions for the callback to train the module on
     :param max_recorded_steps: keep at most this many recent steps when nothing pops them
     :param episodic_novelty: multiply r_i by 1 / sqrt(visits of s_t+1's code in the episode): ``"phi"``
@@ -43,8 +50,10 @@ class AR4ERewardWrapper(VecEnvWrapper):
     def __init__(
         self,
         venv: VecEnv,
-        module: CuriosityModule | None = None,
+        module: CuriosityModule | str | None = None,
+        module_kwargs: dict[str, Any] | None = None,
         intrinsic_only: bool = False,
+        extrinsic_only: bool = False,
         record_transitions: bool = True,
         max_recorded_steps: int = 10_000,
         episodic_novelty: str | EpisodicNovelty | None = None,
@@ -57,9 +66,21 @@ class AR4ERewardWrapper(VecEnvWrapper):
             )
         if total_reward_clip is not None and not total_reward_clip > 0:
             raise ValueError(f"total_reward_clip must be positive or None, got {total_reward_clip}")
+        if intrinsic_only and extrinsic_only:
+            raise ValueError("intrinsic_only and extrinsic_only exclude each other: pick one reward or neither")
+        if module_kwargs is not None and isinstance(module, CuriosityModule):
+            raise ValueError("module_kwargs builds a module by name; pass them to the module you built instead")
         super().__init__(venv)
-        if module is None:
-            module = AR4EModule(venv.observation_space, venv.action_space, noop_action=_noop_action(venv))
+        if not isinstance(module, CuriosityModule):
+            if module is not None and not isinstance(module, str):
+                raise TypeError(f"module must be a CuriosityModule, 'ar4e', 'icm' or None, got {type(module).__name__}")
+            module = build_curiosity_module(
+                module or "ar4e",
+                venv.observation_space,
+                venv.action_space,
+                noop_action=_noop_action(venv),
+                **(module_kwargs or {}),
+            )
         elif not (
             spaces_match(module.observation_space, venv.observation_space)
             and spaces_match(module.action_space, venv.action_space)
@@ -74,7 +95,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         self.episodic_novelty = episodic_novelty
         self.reward_stream = IntrinsicRewardStream(module, episodic_novelty)
         self.total_reward_clip = total_reward_clip
-        self.intrinsic_only = intrinsic_only
+        self.intrinsic_only, self.extrinsic_only = intrinsic_only, extrinsic_only
         self.record_transitions = record_transitions
         self.recorder = TransitionRecorder(max_recorded_steps)
         self._observations: np.ndarray | None = None
@@ -129,7 +150,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
             if dones[i]:
                 info["intrinsic_return"] = float(self._episode_intrinsic[i])
                 self._episode_intrinsic[i] = 0.0
-        rewards = intrinsic if self.intrinsic_only else extrinsic + intrinsic
+        rewards = intrinsic if self.intrinsic_only else extrinsic if self.extrinsic_only else extrinsic + intrinsic
         if self.total_reward_clip is not None:
             rewards = np.clip(rewards, -self.total_reward_clip, self.total_reward_clip)
         return observations, rewards.astype(np.float32), dones, infos

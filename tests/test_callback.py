@@ -44,6 +44,19 @@ def test_learn_trains_the_module_every_rollout_and_logs(algo, make_venv, tmp_pat
     assert 0 <= float(rows[-1]["curiosity/extrinsic_reward_mean"]) <= 3  # the scripted env pays the action
 
 
+def test_per_action_rewards_stay_out_of_sb3s_stdout_table(make_venv, tmp_path, capsys):
+    venv = make_venv(shape=(16, 16, 1))
+    venv.set_attr("action_names", ["TURN_LEFT", "TURN_RIGHT", "MOVE_FORWARD", "NOOP"])
+    model = A2C("CnnPolicy", AR4ERewardWrapper(venv), n_steps=8, seed=0, policy_kwargs=POLICY)
+    # stdout truncates names to 36 characters, which would make TURN_LEFT's and TURN_RIGHT's one name and raise
+    model.set_logger(configure(str(tmp_path), ["stdout", "csv"]))
+    model.learn(16, callback=AR4ECallback(), log_interval=1)
+    assert "intrinsic_reward_mean" in capsys.readouterr().out
+    with open(tmp_path / "progress.csv") as file:
+        row = list(csv.DictReader(file))[-1]
+    assert {f"curiosity/intrinsic_reward_by_action/{name}" for name in ("TURN_LEFT", "TURN_RIGHT")} <= set(row)
+
+
 def test_save_and_load_path_resume_the_same_module(make_venv, tmp_path):
     venv = make_venv()
     module = ICMModule(venv.observation_space, venv.action_space)

@@ -61,6 +61,30 @@ def test_intrinsic_only_drops_the_extrinsic_reward(scripted_venv):
         np.testing.assert_allclose(rewards, [info["intrinsic_reward"] for info in infos], rtol=1e-6)
 
 
+def test_extrinsic_only_pays_the_game_and_still_reports_the_intrinsic_reward(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv, extrinsic_only=True)
+    for _, _, rewards, _, infos in run(env, 5):
+        np.testing.assert_array_equal(rewards, [info["extrinsic_reward"] for info in infos])
+        assert all(info["intrinsic_reward"] > 0 for info in infos)
+    with pytest.raises(ValueError, match="exclude each other"):
+        AR4ERewardWrapper(scripted_venv, intrinsic_only=True, extrinsic_only=True)
+
+
+def test_a_module_named_with_its_kwargs_is_built_for_the_env(scripted_venv):
+    icm = AR4ERewardWrapper(scripted_venv, module="icm", module_kwargs={"eta": 0.5, "beta": 0.3})
+    assert isinstance(icm.module, ICMModule) and (icm.module.eta, icm.module.beta) == (0.5, 0.3)
+    ar4e = AR4ERewardWrapper(scripted_venv, module="ar4e", module_kwargs={"margin": 1e-3})
+    assert isinstance(ar4e.module, AR4EModule) and ar4e.module.noop_code == 3 and ar4e.module.margin == 1e-3
+    with pytest.raises(ValueError, match=r"Unknown curiosity method 'rnd': expected one of \['ar4e', 'icm'\]"):
+        AR4ERewardWrapper(scripted_venv, module="rnd")
+    with pytest.raises(TypeError, match="ICMModule: .*unexpected keyword argument 'margin'"):
+        AR4ERewardWrapper(scripted_venv, module="icm", module_kwargs={"margin": 1e-3})
+    with pytest.raises(ValueError, match="module_kwargs builds a module by name"):
+        AR4ERewardWrapper(scripted_venv, module=icm.module, module_kwargs={"eta": 1.0})
+    with pytest.raises(TypeError, match="module must be a CuriosityModule, 'ar4e', 'icm' or None, got int"):
+        AR4ERewardWrapper(scripted_venv, module=3)
+
+
 def test_icm_through_the_same_api(scripted_venv):
     module = ICMModule(scripted_venv.observation_space, scripted_venv.action_space)
     env = AR4ERewardWrapper(scripted_venv, module=module)

@@ -4,14 +4,17 @@ from sb3_ar4e.curiosity.ar4e import LOSS_ROWS, AR4EModule, parse_loss_row
 from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.icm import ICMModule
 from sb3_ar4e.curiosity.loss import CuriosityLoss
+from sb3_ar4e.curiosity.methods import CURIOSITY_METHODS, build_curiosity_module
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 
 __all__ = [
+    "CURIOSITY_METHODS",
     "LOSS_ROWS",
     "AR4EModule",
     "CuriosityLoss",
     "CuriosityModule",
     "EpisodicNovelty",
     "ICMModule",
+    "build_curiosity_module",
     "parse_loss_row",
 ]

@@ -75,7 +75,8 @@ class DoomEnv(gym.Env[np.ndarray, np.int64]):
     of the goal a step runs one tic at a time, reading each tic's frame and stopping at the goal.
 
     ``info`` on every step and on reset: ``success`` (bool), ``position`` (x, y map units, from
-    POSITION_X/Y), ``angle`` (degrees, from ANGLE) and ``tics`` (tics since the episode started).
+    POSITION_X/Y), ``angle`` (degrees, from ANGLE) and ``tics`` (tics since the episode started); on an
+    episode's last step also ``is_success``, the name SB3's EvalCallback and rl-zoo3 read.
 
     :param render_mode: ``None`` or ``"rgb_array"`` (colour frame at ``screen_resolution``)
     :param frame_skip: tics each action is repeated for
@@ -231,6 +232,8 @@ class DoomEnv(gym.Env[np.ndarray, np.int64]):
         info = self._engine_call(self._info, success)
         truncated = not terminated and info["tics"] >= self.episode_timeout
         self._needs_reset = terminated or truncated
+        if self._needs_reset:  # the key SB3's EvalCallback and rl-zoo3 read for a success rate
+            info["is_success"] = success
         return self._observation.copy(), float(reward + bonus), terminated, truncated, info
 
     def _act(self, buttons: list[int]) -> float:

@@ -77,7 +77,7 @@ def test_random_episode_is_truncated_after_2100_tics(dense_env: MyWayHomeEnv) ->
         if terminated or truncated:
             break
     assert (terminated, truncated, steps) == (False, True, 2100 // 4)
-    assert info["tics"] == 2100 and info["success"] is False
+    assert info["tics"] == 2100 and info["success"] is False and info["is_success"] is False
     assert total_reward == pytest.approx(-0.0001 * 2100)  # the living reward, kept
     assert observation.std() > 0  # the engine timeout is off, so the last frame is a real one
     with pytest.raises(RuntimeError, match="reset"):
@@ -111,7 +111,7 @@ def test_scripted_run_reaches_the_armour(make_env: Callable, tmp_path) -> None:
     assert terminated and not truncated
     # The last frame shows the final step's move (the tic before the pickup), not the step's first frame again.
     assert not np.array_equal(frames[-1], frames[-2])
-    assert info["success"] is True
+    assert info["success"] is True and info["is_success"] is True  # the name SB3's EvalCallback reads
     # +1 plus the living reward of the tics run before the map exit ended the repeat (1 to 4).
     assert 1.0 - 0.0001 * 4 - 1e-9 <= rewards[-1] <= 1.0 - 0.0001 + 1e-9
     assert all(r == pytest.approx(-0.0004) for r in rewards[:-1])

@@ -1,0 +1,22 @@
+# PPO with no curiosity (the paper's A3C row) on the MyWayHome settings and the maze: the values of
+# `python -m sb3_ar4e train --method none --algo ppo` (the paper's A3C values where it has them).
+#   python -m sb3_ar4e.zoo train --algo ppo --curiosity none --env sb3_ar4e/MyWayHome-Sparse-v0
+sb3_ar4e/MyWayHome-Dense-v0: &defaults
+  policy: CnnPolicy
+  policy_kwargs: "dict(features_extractor_class=__import__('sb3_ar4e').UniverseHeadExtractor, optimizer_class=th.optim.Adam, optimizer_kwargs=dict(eps=1e-8))"
+  n_envs: 8
+  n_timesteps: !!float 3e6
+  n_steps: 20  # A3C's rollout length
+  learning_rate: !!float 1e-4
+  gamma: 0.99
+  gae_lambda: 1.0  # A3C's n-step returns
+  ent_coef: 0.01
+  vf_coef: 0.5
+  max_grad_norm: 40.0
+  batch_size: 160  # one minibatch per rollout: n_steps x n_envs
+  monitor_kwargs: "dict(info_keywords=('is_success',))"
+  vec_env_wrapper:
+    - sb3_ar4e.VecTimeoutAsTerminal  # a timeout ends the return, as in the reference
+sb3_ar4e/MyWayHome-Sparse-v0: *defaults
+sb3_ar4e/MyWayHome-VerySparse-v0: *defaults
+sb3_ar4e/Maze-v0: *defaults
