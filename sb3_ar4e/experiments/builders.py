@@ -8,7 +8,7 @@ import torch as th
 from sb3_contrib import RecurrentPPO
 from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
 
 from sb3_ar4e.curiosity import AR4EModule, CuriosityModule, ICMModule
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
@@ -43,7 +43,8 @@ def make_env(
     seed: int | None = None,
     env_kwargs: dict[str, Any] | None = None,
 ) -> VecEnv:
-    """The Monitor-wrapped VecEnv of a run's task, MyWayHome or the maze (no curiosity wrapper).
+    """The Monitor-wrapped VecEnv of a run's task, MyWayHome or the maze (no curiosity wrapper), with its
+    frames stacked when ``config.frame_stack`` is over 1.
 
     :param config: the run's config
     :param setting: another MyWayHome setting than the run's (evaluation)
@@ -51,6 +52,17 @@ def make_env(
     :param seed: reset seed of env 0 (env i gets seed + i); default the run's seed
     :param env_kwargs: entries that replace the run's ``env_kwargs``
     """
+    venv = _task_env(config, setting, n_envs, seed, env_kwargs)
+    return VecFrameStack(venv, config.frame_stack, channels_order="first") if config.frame_stack > 1 else venv
+
+
+def _task_env(
+    config: TrainConfig,
+    setting: str | None,
+    n_envs: int | None,
+    seed: int | None,
+    env_kwargs: dict[str, Any] | None,
+) -> VecEnv:
     vec_env_class = ThreadedVecEnv if config.vec_env == "threaded" else DummyVecEnv
     if config.task == "maze":
         if setting is not None:

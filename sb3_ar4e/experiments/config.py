@@ -215,6 +215,8 @@ class TrainConfig:
     :param lstm_hidden_size: LSTM units of the recurrent policies (paper: 256)
     :param algo_kwargs: further keyword arguments of the algorithm class (e.g. PPO's ``n_epochs``)
     :param env_kwargs: keyword arguments of ``MyWayHomeEnv`` (defaults: action repeat 4, 2100-tic episodes)
+    :param frame_stack: observations are the last this many frames, as channels (SB3's ``VecFrameStack``), for
+        the policy and the curiosity module alike; the ICM reference's A3C sees 4. Default 1, the frame alone
     :param checkpoint_freq: env steps between checkpoints (one is also written at the end and on Ctrl-C)
     :param keep_checkpoints: checkpoints kept on disk, newest first
     :param position_interval: record every env's position every this many vec-env steps (exploration map)
@@ -268,6 +270,7 @@ class TrainConfig:
     lstm_hidden_size: int = 256
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    frame_stack: int = 1
     checkpoint_freq: int = 10_000
     keep_checkpoints: int = 3
     position_interval: int = 4
@@ -307,7 +310,15 @@ class TrainConfig:
         for name, valid in CHOICES.items():
             if getattr(self, name) not in valid:
                 raise ValueError(f"{name} must be one of {', '.join(map(repr, valid))}, got {getattr(self, name)!r}")
-        positive = ("n_envs", "n_steps", "checkpoint_freq", "keep_checkpoints", "position_interval", "stats_window")
+        positive = (
+            "n_envs",
+            "n_steps",
+            "frame_stack",
+            "checkpoint_freq",
+            "keep_checkpoints",
+            "position_interval",
+            "stats_window",
+        )
         for name in (*positive, "log_interval", "torch_threads", "curiosity_epochs"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)!r}")
@@ -472,6 +483,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "vec_env": "dummy",
     "curiosity_in_background": False,
     "lifelong_novelty": False,
+    "frame_stack": 1,
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its

@@ -443,3 +443,27 @@ def test_a_failed_checkpoint_write_keeps_the_last_good_one(tmp_path, monkeypatch
     monkeypatch.setattr(checkpoints, "rng_state", real_rng_state)
     train(config, run_dir, resume=True, progress="none")
     assert read_checkpoint_state(latest_checkpoint(run_dir)).num_timesteps == 120
+
+
+def test_stacked_frames_reach_the_policy_and_the_module_and_survive_a_resume(tmp_path):
+    from sb3_ar4e.experiments import evaluate_run
+
+    class SpacesAtStart(BaseCallback):
+        def _on_training_start(self) -> None:
+            wrapper = find_reward_wrapper(self.model.get_env())
+            self.shapes = (self.model.observation_space.shape, wrapper.module.observation_space.shape)
+
+        def _on_step(self) -> bool:
+            return True
+
+    config = tiny_config(tmp_path, total_timesteps=80, frame_stack=4)
+    started = SpacesAtStart()
+    run_dir = train(config, progress="none", callbacks=[started])
+    assert started.shapes == ((4, 42, 42), (4, 42, 42))
+    assert len(read_episodes(run_dir / "episodes.csv")["step"]) >= 2  # episodes ended across the stack
+    resumed = SpacesAtStart()
+    train(dataclasses.replace(config, total_timesteps=120), run_dir, resume=True, progress="none", callbacks=[resumed])
+    assert resumed.shapes == started.shapes
+    assert len(evaluate_run(run_dir, n_episodes=1, n_envs=1).successes) == 1
+    with pytest.raises(ValueError, match="frame_stack must be at least 1"):
+        tiny_config(tmp_path, frame_stack=0)
