@@ -29,22 +29,25 @@ USAGE = """python -m sb3_ar4e.zoo train [--curiosity {ar4e,icm,none}] [--tune {c
 
 
 def _our_options(command: str) -> argparse.ArgumentParser:
-    """The options this entry point adds; everything else goes to the zoo's command."""
+    """The options this entry point adds to ``command``; everything else goes to the zoo's command."""
     parser = argparse.ArgumentParser(prog=f"python -m sb3_ar4e.zoo {command}", add_help=False)
+    parser.add_argument("--algo", default="ppo", help="the zoo's algorithm (default ppo)")
+    if command == "enjoy":
+        return parser
     parser.add_argument(
         "--curiosity",
         choices=HYPERPARAMS_METHODS,
         default="ar4e",
         help="which shipped hyper-parameter file is the default --conf-file (default ar4e)",
     )
-    parser.add_argument(
-        "--tune",
-        choices=("curiosity", "all"),
-        default="curiosity",
-        help="with -optimize: draw the curiosity values only (default), or the algorithm's too",
-    )
-    parser.add_argument("--algo", default="ppo", help="the zoo's algorithm (default ppo)")
-    parser.add_argument("-conf", "--conf-file", help="the zoo's hyper-parameter file (default: the shipped one)")
+    if command == "train":
+        parser.add_argument(
+            "--tune",
+            choices=("curiosity", "all"),
+            default="curiosity",
+            help="with -optimize: draw the curiosity values only (default), or the algorithm's too",
+        )
+        parser.add_argument("-conf", "--conf-file", help="the zoo's hyper-parameter file (default: the shipped one)")
     return parser
 
 
@@ -89,6 +92,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     saved_argv, saved_manager, saved_test_env = sys.argv, rl_zoo3.train.ExperimentManager, rl_zoo3.enjoy.create_test_env
     try:
         if command == "hyperparams":
+            if rest:
+                parser.error(f"unrecognized arguments: {' '.join(rest)}")
             print(hyperparams_path(ours.algo, ours.curiosity))
             return 0
         zoo_arguments = ["--algo", ours.algo, *rest]
