@@ -10,7 +10,7 @@ from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
 
-from sb3_ar4e.curiosity import AR4EModule, CuriosityModule, ICMModule
+from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
 from sb3_ar4e.experiments.config import TrainConfig
@@ -106,12 +106,12 @@ def make_curiosity_module(config: TrainConfig, venv: VecEnv) -> CuriosityModule 
         **config.curiosity_kwargs,
     }
     if config.method == "icm":
-        return ICMModule(venv.observation_space, venv.action_space, **common)
-    noop_action = venv.get_attr("noop_action", indices=[0])[0]
-    return AR4EModule(
+        return build_curiosity_module("icm", venv.observation_space, venv.action_space, **common)
+    return build_curiosity_module(
+        "ar4e",
         venv.observation_space,
         venv.action_space,
-        noop_action=noop_action,
+        noop_action=venv.get_attr("noop_action", indices=[0])[0],
         gamma=config.triplet_gamma,
         margin=config.margin,
         losses=config.losses,

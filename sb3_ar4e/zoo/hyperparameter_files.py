@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-#: ``hyperparams/<method>/<algo>.yml``: AR4E, the ICM baseline, or no curiosity (the paper's A3C row).
-HYPERPARAMS_METHODS: tuple[str, ...] = ("ar4e", "icm", "none")
+from sb3_ar4e.experiments.config import METHODS
+
+#: ``hyperparams/<method>/<algo>.yml``: AR4E, the ICM baseline, or no curiosity (the paper's A3C row), as in ``train``.
+HYPERPARAMS_METHODS: tuple[str, ...] = METHODS
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 
 
