@@ -3,7 +3,8 @@
 sb3-contrib's ``RecurrentRolloutBuffer`` stores the LSTM state of every step and cuts the rollout into
 padded per-episode sequences for minibatches. A2C trains on the whole rollout at once, so the sequences
 are simply the ``n_envs`` columns of the buffer: the LSTM state at the start of the rollout plus the
-episode-start flags (already kept by SB3's buffer) are enough to replay every hidden state.
+episode-start flags (already kept by SB3's buffer) are enough to replay every hidden state. A batch is
+the whole rollout (A2C) or a group of whole env sequences (A3C's update, one worker's rollout at a time).
 """
 
 from __future__ import annotations
@@ -43,7 +44,8 @@ class RecurrentRolloutSamples(NamedTuple):
 
 class RecurrentSequenceRolloutBuffer(RolloutBuffer):
     """SB3's :class:`RolloutBuffer` plus the LSTM states at the start of the rollout; :meth:`get` yields
-    the rollout in order, as one batch of ``n_envs`` sequences of ``buffer_size`` steps.
+    the rollout in order, as one batch of ``n_envs`` sequences of ``buffer_size`` steps or in groups of
+    whole sequences.
 
     :param buffer_size: steps per env in a rollout (``n_steps``)
     :param observation_space: observation space (not a ``Dict``)
@@ -104,21 +106,27 @@ class RecurrentSequenceRolloutBuffer(RolloutBuffer):
     def get(  # type: ignore[override]
         self, batch_size: int | None = None
     ) -> Generator[RecurrentRolloutSamples, None, None]:
-        """Yield the whole rollout once, in sequence order (no shuffling: order carries the recurrence).
+        """Yield the rollout in order, whole or as groups of whole env sequences (no shuffling: order
+        carries the recurrence).
 
         The buffer's arrays keep their (n_steps, n_envs, ...) layout, for callbacks that read them.
 
-        :param batch_size: must be None or the whole rollout: sequences cannot be cut into random
-            minibatches
-        :return: a generator of one :class:`RecurrentRolloutSamples`
+        :param batch_size: samples per batch: None or the whole rollout for one batch, else a multiple of
+            ``buffer_size`` (whole sequences) that divides the rollout; envs come in index order
+        :return: a generator of :class:`RecurrentRolloutSamples`, each with its envs' starting LSTM states
         """
-        if batch_size is not None and batch_size != self.buffer_size * self.n_envs:
+        total = self.buffer_size * self.n_envs
+        batch_size = total if batch_size is None else batch_size
+        if batch_size < 1 or batch_size % self.buffer_size or total % batch_size:
             raise ValueError(
-                f"{type(self).__name__} yields the whole rollout ({self.buffer_size * self.n_envs} samples) "
-                f"in one batch; got batch_size={batch_size}"
+                f"{type(self).__name__} yields whole env sequences of {self.buffer_size} steps: batch_size must "
+                f"be a multiple of {self.buffer_size} that divides the rollout's {total} samples; got {batch_size}"
             )
         assert self.full and self.initial_lstm_states is not None, "get() needs a full rollout"
-        yield self._whole_rollout()
+        rollout = self._whole_rollout()
+        envs_per_batch = batch_size // self.buffer_size
+        for first_env in range(0, self.n_envs, envs_per_batch):
+            yield _select_envs(rollout, first_env, envs_per_batch, self.buffer_size)
 
     def _whole_rollout(self) -> RecurrentRolloutSamples:
         assert self.initial_lstm_states is not None
@@ -138,3 +146,21 @@ class RecurrentSequenceRolloutBuffer(RolloutBuffer):
             lstm_states=self.initial_lstm_states,
             episode_starts=flat(self.episode_starts).flatten(),
         )
+
+
+def _select_envs(
+    rollout: RecurrentRolloutSamples, first_env: int, n_envs: int, n_steps: int
+) -> RecurrentRolloutSamples:
+    """The samples of envs ``first_env`` to ``first_env + n_envs - 1`` (contiguous, the layout is env-major)."""
+    if n_envs * n_steps == len(rollout.returns):
+        return rollout
+    rows = slice(first_env * n_steps, (first_env + n_envs) * n_steps)
+    envs = slice(first_env, first_env + n_envs)
+    pi_states, vf_states = rollout.lstm_states
+    return RecurrentRolloutSamples(
+        *(field[rows] for field in rollout[:6]),
+        lstm_states=RNNStates(
+            (pi_states[0][:, envs], pi_states[1][:, envs]), (vf_states[0][:, envs], vf_states[1][:, envs])
+        ),
+        episode_starts=rollout.episode_starts[rows],
+    )

@@ -19,7 +19,7 @@ from torch.nn import functional as F
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
-from sb3_ar4e.recurrent_a2c.validation import check_arguments, check_spaces
+from sb3_ar4e.recurrent_a2c.validation import check_arguments, check_batch_size, check_spaces
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
 
@@ -27,6 +27,11 @@ SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
 class RecurrentA2C(OnPolicyAlgorithm):
     """Advantage Actor-Critic with a recurrent (LSTM) policy: A2C's update (one gradient step on the
     whole rollout, no ratio clipping, no epochs) on ``n_envs`` sequences of ``n_steps`` steps.
+
+    ``batch_size=n_steps`` takes A3C's update rate instead: one gradient step per env's sequence, one after
+    another, as each A3C worker steps the shared weights on its own rollout (one update per ``n_steps`` env
+    steps, ``n_envs`` times A2C's). The later sequences' gradients are then taken at weights that moved
+    since their actions were sampled, as A3C applies a worker's gradient to weights that other workers moved.
 
     The LSTM state is carried from one rollout to the next and reset where an episode starts; each
     update back-propagates through the ``n_steps`` of its rollout (truncated BPTT, as A3C). The defaults
@@ -43,7 +48,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
     :param ent_coef: entropy coefficient
     :param vf_coef: value loss coefficient
     :param max_grad_norm: the gradient norm is clipped to this value
-    :param normalize_advantage: normalise advantages per rollout (not in A2C/A3C)
+    :param normalize_advantage: normalise advantages per batch (not in A2C/A3C)
+    :param batch_size: samples per gradient step, whole env sequences: None (default, A2C) for the whole
+        rollout, ``n_steps`` for one env's rollout per step (A3C's update rate), or a multiple in between
     :param use_sde: use generalised State Dependent Exploration (Box actions)
     :param sde_sample_freq: sample a new gSDE noise matrix every n steps (-1: once per rollout)
     :param rollout_buffer_class: a :class:`RecurrentSequenceRolloutBuffer` subclass (None: that class)
@@ -76,6 +83,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         vf_coef: float = 0.5,
         max_grad_norm: float = 40.0,
         normalize_advantage: bool = False,
+        batch_size: int | None = None,
         use_sde: bool = False,
         sde_sample_freq: int = -1,
         rollout_buffer_class: type[RecurrentSequenceRolloutBuffer] | None = None,
@@ -117,11 +125,13 @@ class RecurrentA2C(OnPolicyAlgorithm):
         if self.env is not None:
             check_spaces(self.observation_space, self.action_space)
         self.normalize_advantage = normalize_advantage
+        self.batch_size = batch_size
         self._last_lstm_states: RNNStates | None = None
         if _init_setup_model:
             self._setup_model()
 
     def _setup_model(self) -> None:
+        check_batch_size(self.batch_size, self.n_steps, self.n_envs)
         super()._setup_model()
         lstm = self.policy.lstm_actor
         state_shape = (lstm.num_layers, self.n_envs, lstm.hidden_size)
@@ -243,47 +253,50 @@ class RecurrentA2C(OnPolicyAlgorithm):
         rewards[truncated] += self.gamma * terminal_values.flatten().cpu().numpy()
 
     def train(self) -> None:
-        """One gradient step on the whole rollout, replayed as ``n_envs`` sequences from the LSTM states
-        the rollout started with.
+        """One gradient step per batch of the rollout (by default the whole of it), each batch replayed as
+        its envs' sequences from the LSTM states the rollout started with.
         """
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
 
-        (rollout_data,) = self.rollout_buffer.get()
-        actions = rollout_data.actions
-        if isinstance(self.action_space, spaces.Discrete):
-            actions = actions.long().flatten()
+        totals = {"policy_loss": 0.0, "value_loss": 0.0, "entropy_loss": 0.0, "loss": 0.0, "grad_norm": 0.0}
+        n_batches = 0
+        for rollout_data in self.rollout_buffer.get(self.batch_size):
+            actions = rollout_data.actions
+            if isinstance(self.action_space, spaces.Discrete):
+                actions = actions.long().flatten()
 
-        values, log_prob, entropy = self.policy.evaluate_actions(
-            rollout_data.observations, actions, rollout_data.lstm_states, rollout_data.episode_starts
-        )
-        values = values.flatten()
+            values, log_prob, entropy = self.policy.evaluate_actions(
+                rollout_data.observations, actions, rollout_data.lstm_states, rollout_data.episode_starts
+            )
+            values = values.flatten()
 
-        advantages = rollout_data.advantages
-        if self.normalize_advantage:
-            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+            advantages = rollout_data.advantages
+            if self.normalize_advantage:
+                advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
 
-        policy_loss = -(advantages * log_prob).mean()
-        # value loss against the TD(gae_lambda) returns
-        value_loss = F.mse_loss(rollout_data.returns, values)
-        # without a closed-form entropy, -log_prob estimates it
-        entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
-        loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+            policy_loss = -(advantages * log_prob).mean()
+            # value loss against the TD(gae_lambda) returns
+            value_loss = F.mse_loss(rollout_data.returns, values)
+            # without a closed-form entropy, -log_prob estimates it
+            entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
+            loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
 
-        self.policy.optimizer.zero_grad()
-        loss.backward()
-        grad_norm = th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
-        self.policy.optimizer.step()
-        self._n_updates += 1
+            self.policy.optimizer.zero_grad()
+            loss.backward()
+            grad_norm = th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+            self._n_updates += 1
+            n_batches += 1
+            for name, value in zip(totals, (policy_loss, value_loss, entropy_loss, loss, grad_norm), strict=True):
+                totals[name] += value.item()
 
         explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/explained_variance", explained_var)
-        self.logger.record("train/entropy_loss", entropy_loss.item())
-        self.logger.record("train/policy_loss", policy_loss.item())
-        self.logger.record("train/value_loss", value_loss.item())
-        self.logger.record("train/loss", loss.item())
-        self.logger.record("train/grad_norm", grad_norm.item())
+        # the mean over the rollout's batches (one batch by default)
+        for name, total in totals.items():
+            self.logger.record(f"train/{name}", total / n_batches)
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
 

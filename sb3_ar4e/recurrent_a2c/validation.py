@@ -47,3 +47,20 @@ def check_spaces(observation_space: spaces.Space, action_space: spaces.Space) ->
         )
     if not isinstance(action_space, SUPPORTED_ACTION_SPACES):
         raise ValueError(f"RecurrentA2C supports {_names(SUPPORTED_ACTION_SPACES)} action spaces, got {action_space}")
+
+
+def check_batch_size(batch_size: int | None, n_steps: int, n_envs: int) -> None:
+    """Raise a ValueError unless ``batch_size`` is None or whole env sequences that divide the rollout.
+
+    :param batch_size: samples per gradient step (None: the whole rollout)
+    :param n_steps: steps per env in a rollout (the length of a sequence)
+    :param n_envs: envs, i.e. sequences in a rollout
+    """
+    if batch_size is None:
+        return
+    whole = [n_steps * k for k in range(1, n_envs + 1) if n_envs % k == 0]
+    if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size not in whole:
+        raise ValueError(
+            f"RecurrentA2C's batch_size must be None (the whole rollout) or whole env sequences of n_steps={n_steps} "
+            f"that divide the {n_envs} envs' rollout: one of {whole}; got {batch_size!r}"
+        )

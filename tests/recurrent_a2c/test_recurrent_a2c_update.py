@@ -1,5 +1,6 @@
 """train() is A2C's update: with the LSTM replaced by the identity, the loss and every gradient equal a
-hand computation of A2C's loss on the same rollout; truncations are bootstrapped with the right state."""
+hand computation of A2C's loss on the same rollout; with ``batch_size=n_steps`` it is A3C's, one step per
+env's sequence in turn; truncations are bootstrapped with the right state."""
 
 from __future__ import annotations
 
@@ -120,3 +121,72 @@ def test_truncation_is_bootstrapped_with_the_lstm_state_after_the_last_step(make
         terminal_value = policy.predict_values(th.ones(1, 2), state, th.zeros(1)).item()
     np.testing.assert_allclose(buffer.rewards[2], 1.0 + gamma * terminal_value, rtol=1e-5)
     np.testing.assert_array_equal(buffer.rewards[[0, 1, 3, 4]], 0.0)
+
+
+def _a2c_step(policy, samples, ent_coef: float, vf_coef: float) -> None:
+    """One Adam step of A2C's loss on ``samples`` with ``policy``'s own optimizer, written out here."""
+    values, log_prob, entropy = policy.evaluate_actions(
+        samples.observations, samples.actions.long().flatten(), samples.lstm_states, samples.episode_starts
+    )
+    loss = (
+        -(samples.advantages * log_prob).mean()
+        - ent_coef * entropy.mean()
+        + vf_coef * F.mse_loss(samples.returns, values.flatten())
+    )
+    policy.optimizer.zero_grad()
+    loss.backward()
+    policy.optimizer.step()
+
+
+def test_batch_size_n_steps_steps_once_per_envs_sequence_in_env_order(make_vec_env) -> None:
+    n_envs, n_steps, ent_coef, vf_coef = 3, 5, 0.02, 0.4
+    model = RecurrentA2C(
+        "MlpLstmPolicy",
+        make_vec_env(lambda: CueMemoryEnv(delay=2), n_envs=n_envs, seed=3),
+        n_steps=n_steps,
+        ent_coef=ent_coef,
+        vf_coef=vf_coef,
+        max_grad_norm=1e9,
+        batch_size=n_steps,
+        policy_kwargs=dict(lstm_hidden_size=4),
+        learning_rate=1e-2,
+        seed=0,
+    )
+    collect_rollout(model)  # a first rollout, so the second starts from LSTM states that are not zero
+    model.train()
+    collect_rollout(model)
+    buffer = model.rollout_buffer
+    assert all(state.abs().sum() > 0 for state in buffer.initial_lstm_states.pi)
+    by_hand = copy.deepcopy(model.policy)
+    (whole,) = buffer.get()
+    batches = list(buffer.get(n_steps))
+    updates = model._n_updates
+    model.train()
+
+    assert model._n_updates - updates == n_envs
+    assert len(batches) == n_envs
+    for env, samples in enumerate(batches):
+        rows = slice(env * n_steps, (env + 1) * n_steps)
+        th.testing.assert_close(samples.observations, whole.observations[rows])
+        for state, whole_state in zip(samples.lstm_states.pi, whole.lstm_states.pi, strict=True):
+            th.testing.assert_close(state, whole_state[:, env : env + 1])
+        _a2c_step(by_hand, samples, ent_coef, vf_coef)  # each step sees the weights the previous one left
+    for (name, trained), (_, expected) in zip(model.policy.named_parameters(), by_hand.named_parameters(), strict=True):
+        th.testing.assert_close(trained, expected, rtol=1e-5, atol=1e-6, msg=name)
+
+
+def test_batch_size_of_the_whole_rollout_is_a2cs_update(make_vec_env) -> None:
+    models = [
+        RecurrentA2C(
+            "MlpLstmPolicy",
+            make_vec_env(CueMemoryEnv, n_envs=2, seed=5),
+            n_steps=4,
+            batch_size=batch_size,
+            policy_kwargs=dict(lstm_hidden_size=4),
+            seed=1,
+        ).learn(3 * 4 * 2)
+        for batch_size in (None, 8)
+    ]
+    assert models[0]._n_updates == models[1]._n_updates == 3
+    for first, second in zip(models[0].policy.parameters(), models[1].policy.parameters(), strict=True):
+        th.testing.assert_close(first, second)

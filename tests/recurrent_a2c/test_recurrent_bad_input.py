@@ -66,9 +66,16 @@ def test_a_foreign_rollout_buffer_class_is_rejected(make_vec_env) -> None:
         RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), rollout_buffer_class=RolloutBuffer)
 
 
-def test_the_buffer_refuses_minibatches(make_vec_env) -> None:
+def test_the_buffer_refuses_batches_that_cut_a_sequence(make_vec_env) -> None:
     model = RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv, n_envs=2), n_steps=4)
     collect_rollout(model)
     assert isinstance(model.rollout_buffer, RecurrentSequenceRolloutBuffer)
-    with pytest.raises(ValueError, match=r"whole rollout \(8 samples\) in one batch; got batch_size=3"):
+    with pytest.raises(ValueError, match=r"multiple of 4 that divides the rollout's 8 samples; got 3"):
         next(model.rollout_buffer.get(batch_size=3))
+
+
+@pytest.mark.parametrize("batch_size", [3, 8, 24, 0, 4.0])
+def test_a_batch_size_that_is_not_whole_sequences_is_rejected(make_vec_env, batch_size) -> None:
+    # 3 envs x 4 steps: only 4 (one env) and 12 (all three) are whole sequences that divide the rollout
+    with pytest.raises(ValueError, match=r"batch_size must be None .*one of \[4, 12\]; got " + str(batch_size)):
+        RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv, n_envs=3), n_steps=4, batch_size=batch_size)
