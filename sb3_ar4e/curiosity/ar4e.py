@@ -67,6 +67,7 @@ class AR4EModule(CuriosityModule):
         remedy for rewards that measure the features' size), ``"reward"`` in the reward only, False (default,
         the paper's eq. 6) nowhere
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
+    :param center_reward: subtract the running mean of the rewards, so they average 0 (default False)
     """
 
     def __init__(
@@ -89,6 +90,7 @@ class AR4EModule(CuriosityModule):
         device: th.device | str = "auto",
         normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
+        center_reward: bool = False,
     ) -> None:
         super().__init__(
             observation_space,
@@ -103,6 +105,7 @@ class AR4EModule(CuriosityModule):
             device=device,
             normalize_features=normalize_features,
             reward_gamma=reward_gamma,
+            center_reward=center_reward,
         )
         if noop_action is not None and not 0 <= noop_action < self.n_actions:
             raise ValueError(f"noop_action must be an action index in [0, {self.n_actions}) or None, got {noop_action}")
@@ -124,7 +127,7 @@ class AR4EModule(CuriosityModule):
     def config(self) -> dict[str, Any]:
         names = ("noop_action", "beta", "gamma", "eta", "margin", "learning_rate", "losses", "feature_dim")
         names += ("feature_reduction", "reward_clip", "normalize_reward", "max_grad_norm", "detach_target")
-        names += ("normalize_features", "reward_gamma")
+        names += ("normalize_features", "reward_gamma", "center_reward")
         return {name: getattr(self, name) for name in names}
 
     def encode(self, images: th.Tensor) -> Encoding:

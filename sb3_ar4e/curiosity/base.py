@@ -19,7 +19,7 @@ from torch.nn import functional as F
 from sb3_ar4e.atomic import atomic_open
 from sb3_ar4e.curiosity.encoding import Encoding, select
 from sb3_ar4e.curiosity.loss import CuriosityLoss
-from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, normalization_mode
+from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, RunningMean, normalization_mode
 from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
 from sb3_ar4e.networks import count_parameters
 
@@ -50,6 +50,10 @@ class CuriosityModule(nn.Module, ABC):
         paper's V.E remedy for rewards that grow with the features' magnitude); ``"reward"``: in the reward only,
         so the losses train the features as the paper does and the reward measures direction, not size
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
+    :param center_reward: subtract the running mean of the rewards paid (after eta, the episodic factor and the
+        clip), so that they average 0 and an episode's end forgoes nothing on average (see :class:`RunningMean`).
+        Rewards can then be negative: on a task whose episodes end early by failing, an agent in familiar
+        places could seek that end
     """
 
     def __init__(
@@ -66,6 +70,7 @@ class CuriosityModule(nn.Module, ABC):
         device: th.device | str,
         normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
+        center_reward: bool = False,
     ) -> None:
         super().__init__()
         if normalize_features not in FEATURE_NORMALIZATIONS:
@@ -85,6 +90,8 @@ class CuriosityModule(nn.Module, ABC):
         self.detach_target = detach_target
         self.normalize_features = normalize_features
         self.reward_gamma = reward_gamma
+        self.center_reward = center_reward
+        self.reward_center = RunningMean() if center_reward else None
         self.device = get_device(device)
         self.reward_normalizer = (
             IntrinsicRewardNormalizer(self.normalize_reward, reward_gamma) if self.normalize_reward else None
@@ -240,7 +247,8 @@ class CuriosityModule(nn.Module, ABC):
     ) -> np.ndarray:
         """Rewards from prediction errors: ``eta * error`` (eq. 6), times an episodic factor if given; with
         ``normalize_reward`` the error is first divided by its running std (or its action's running mean), so
-        eta is then the scale of the normalised reward; then the optional clip.
+        eta is then the scale of the normalised reward; then the optional clip; then, with ``center_reward``, the
+        running mean of the rewards is subtracted (updated by VecEnv steps only, those with ``dones``).
 
         :param error: :meth:`prediction_error`, shape (B,)
         :param factor: a per-transition factor on the error (e.g. :class:`EpisodicNovelty`'s), or None
@@ -259,6 +267,9 @@ class CuriosityModule(nn.Module, ABC):
         reward = self.eta * reward
         if self.reward_clip is not None:
             reward = np.clip(reward, 0.0, self.reward_clip)
+        if self.reward_center is not None:
+            mean = self.reward_center.update(reward) if dones is not None else self.reward_center.mean
+            reward = reward - mean
         return np.asarray(reward, dtype=np.float32)
 
     def loss(self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray) -> dict[str, float]:
@@ -346,6 +357,7 @@ class CuriosityModule(nn.Module, ABC):
             "weights": copy.deepcopy(self.state_dict()),
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
             "reward_normalizer": self.reward_normalizer.get_state() if self.reward_normalizer else None,
+            "reward_center": self.reward_center.get_state() if self.reward_center else None,
             "n_updates": self.n_updates,
             "generator": self.generator.get_state() if self.generator is not None else None,
         }
@@ -361,6 +373,8 @@ class CuriosityModule(nn.Module, ABC):
         self.optimizer.load_state_dict(state["optimizer"])
         if self.reward_normalizer is not None and state.get("reward_normalizer"):
             self.reward_normalizer.set_state(state["reward_normalizer"])
+        if self.reward_center is not None and state.get("reward_center"):
+            self.reward_center.set_state(state["reward_center"])
         self.n_updates = state["n_updates"]
         if state.get("generator") is not None:
             self.generator = self.generator or th.Generator(device=self.device)

@@ -40,6 +40,7 @@ class ICMModule(CuriosityModule):
     :param normalize_features: L2-normalise phi and the forward model's prediction: True in the losses and the
         reward, ``"reward"`` in the reward only, False (default) nowhere
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
+    :param center_reward: subtract the running mean of the rewards, so they average 0 (default False)
     """
 
     def __init__(
@@ -58,6 +59,7 @@ class ICMModule(CuriosityModule):
         device: th.device | str = "auto",
         normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
+        center_reward: bool = False,
     ) -> None:
         super().__init__(
             observation_space,
@@ -72,6 +74,7 @@ class ICMModule(CuriosityModule):
             device=device,
             normalize_features=normalize_features,
             reward_gamma=reward_gamma,
+            center_reward=center_reward,
         )
         self.beta, self.loss_scale = beta, loss_scale
         layout = self.layout
@@ -84,7 +87,14 @@ class ICMModule(CuriosityModule):
     @property
     def config(self) -> dict[str, Any]:
         names = ("beta", "eta", "loss_scale", "learning_rate", "feature_reduction", "reward_clip")
-        names += ("normalize_reward", "max_grad_norm", "detach_target", "normalize_features", "reward_gamma")
+        names += (
+            "normalize_reward",
+            "max_grad_norm",
+            "detach_target",
+            "normalize_features",
+            "reward_gamma",
+            "center_reward",
+        )
         return {name: getattr(self, name) for name in names}
 
     def encode(self, images: th.Tensor) -> Encoding:

@@ -19,6 +19,53 @@ import numpy as np
 REWARD_NORMALIZATIONS: tuple[str | None, ...] = (None, "reward", "return", "action", "balanced")
 
 
+def window_weight(n_new: int, n_seen: int, window: int | None) -> float:
+    """The weight of ``n_new`` samples against ``n_seen`` in a running average: their share, or at least
+    ``n_new / window`` (an exponential average over about ``window`` samples once there are that many).
+
+    :param n_new: samples being folded in
+    :param n_seen: samples folded in before
+    :param window: samples the average mostly reflects; None: all of them, equally
+    """
+    weight = n_new / (n_seen + n_new)
+    return max(weight, min(1.0, n_new / window)) if window is not None else weight
+
+
+class RunningMean:
+    """The running mean of the intrinsic rewards paid, for ``center_reward``: subtracting it leaves rewards
+    whose mean is 0, so a step pays only for being more novel than usual, and ending an episode (at the goal)
+    forgoes nothing on average. Without it, a normalised r_i of eta per step is worth about eta / (1 - gamma)
+    to an agent going on: 1 for eta 0.01 and gamma 0.99, as much as MyWayHome's armour.
+
+    :param window: rewards the mean mostly reflects (an exponential average once there are that many)
+    """
+
+    def __init__(self, window: int | None = 10_000) -> None:
+        if window is not None and window < 1:
+            raise ValueError(f"window must be a positive number of samples or None, got {window}")
+        self.window, self.mean, self.count = window, 0.0, 0
+
+    def update(self, samples: np.ndarray) -> float:
+        """Fold a batch into the mean.
+
+        :param samples: rewards, any shape
+        :return: the mean after the batch
+        """
+        samples = np.asarray(samples, dtype=np.float64).ravel()
+        if len(samples):
+            self.mean += window_weight(len(samples), self.count, self.window) * (samples.mean() - self.mean)
+            self.count += len(samples)
+        return self.mean
+
+    def get_state(self) -> dict[str, Any]:
+        """:return: the mean and the number of rewards it has seen"""
+        return {"mean": self.mean, "count": self.count}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """:param state: a dict from :meth:`get_state`"""
+        self.mean, self.count = float(state["mean"]), int(state["count"])
+
+
 def normalization_mode(value: bool | str | None) -> str | None:
     """The canonical normalisation mode (``True`` is ``"reward"``, ``False`` is ``None``).
 
@@ -76,9 +123,7 @@ class IntrinsicRewardNormalizer:
         return float(np.sqrt(self.var + self.epsilon))
 
     def _weight(self, n_new: int, n_seen: int) -> float:
-        """The weight of ``n_new`` samples against ``n_seen``: their share, or at least ``n_new / window``."""
-        weight = n_new / (n_seen + n_new)
-        return max(weight, min(1.0, n_new / self.window)) if self.window is not None else weight
+        return window_weight(n_new, n_seen, self.window)
 
     def update(self, samples: np.ndarray) -> None:
         """Fold a batch into the mean and variance.

@@ -101,6 +101,7 @@ def make_curiosity_module(config: TrainConfig, venv: VecEnv) -> CuriosityModule 
         "device": config.device,
         "normalize_features": config.normalize_features,
         "normalize_reward": config.normalize_reward,
+        "center_reward": config.center_reward,
         "reward_gamma": config.gamma,
         **({"feature_reduction": config.feature_reduction} if config.feature_reduction else {}),
         **config.curiosity_kwargs,

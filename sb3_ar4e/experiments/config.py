@@ -91,6 +91,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "normalize_features",
         "feature_reduction",
         "normalize_reward",
+        "center_reward",
         "episodic_novelty",
         "total_reward_clip",
         "share_features",
@@ -187,6 +188,9 @@ class TrainConfig:
         error of the action taken, or even the actions out on a fixed scale; eta then scales the normalised
         reward. Measured: a turn's error is about 1.6-2x a forward move's, and only ``"action"`` stopped the agent
         turning more than 60% of the time
+    :param center_reward: subtract the running mean of r_i, so it averages 0 (default False). A normalised
+        r_i of eta per step is worth about eta / (1 - gamma) = 1 to an agent going on, as much as the armour: with
+        it centred, reaching the goal forgoes nothing on average
     :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"`` (default): multiply r_i by 1 / sqrt(visits
         of s_t+1's coarse code in the episode) (RIDE's episodic count). Measured: it makes the maze agent explore
         (1.39x a random agent's cells at 600k, 1.08x without), but on sparse MyWayHome it keeps the agent in its
@@ -252,6 +256,7 @@ class TrainConfig:
     normalize_features: bool | str = "reward"
     feature_reduction: str | None = None
     normalize_reward: str | None = "action"
+    center_reward: bool = False
     episodic_novelty: str | None = "frame"
     lifelong_novelty: bool = False
     total_reward_clip: float | None = None
@@ -484,6 +489,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "curiosity_in_background": False,
     "lifelong_novelty": False,
     "frame_stack": 1,
+    "center_reward": False,
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
@@ -495,6 +501,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "normalize_features": False,
         "feature_reduction": None,
         "normalize_reward": None,
+        "center_reward": False,
         "episodic_novelty": None,
         "total_reward_clip": None,
         "timeout_as_terminal": False,

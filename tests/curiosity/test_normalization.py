@@ -1,9 +1,10 @@
-"""IntrinsicRewardNormalizer: the scale of rewards and of discounted returns, episode ends, adaptation, state."""
+"""IntrinsicRewardNormalizer and RunningMean: the scale of rewards and of discounted returns, episode ends, adaptation,
+state, the mean that centring subtracts."""
 
 import numpy as np
 import pytest
 
-from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, normalization_mode
+from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, RunningMean, normalization_mode
 
 
 def test_modes_are_canonical_and_bad_ones_name_the_valid_values():
@@ -118,3 +119,15 @@ def test_balanced_mode_evens_the_actions_out_and_pays_less_once_every_error_fall
     copy.set_state(normalizer.get_state())
     probe = np.ones(2), np.array([0, 1])
     np.testing.assert_allclose(copy(probe[0], actions=probe[1]), normalizer(probe[0], actions=probe[1]))
+
+
+def test_running_mean_follows_a_shift_within_its_window_and_names_a_bad_window():
+    mean = RunningMean(window=100)
+    for _ in range(50):
+        mean.update(np.ones(10))
+    assert mean.mean == pytest.approx(1.0)
+    for _ in range(50):  # 500 samples of 3.0: five windows, so the old 1.0 is all but forgotten
+        mean.update(np.full(10, 3.0))
+    assert mean.mean == pytest.approx(3.0, abs=0.02) and mean.count == 1000
+    with pytest.raises(ValueError, match="window must be a positive number"):
+        RunningMean(window=0)

@@ -100,3 +100,31 @@ def test_reward_only_normalization_keeps_the_papers_losses_and_pays_the_distance
     np.testing.assert_allclose(reward_only.intrinsic_reward(obs, actions, next_obs), expected.numpy(), rtol=1e-4)
     with pytest.raises(ValueError, match="normalize_features"):
         module_class(OBS, ACTIONS, normalize_features="loss")
+
+
+@pytest.mark.parametrize("module_class", [AR4EModule, ICMModule])
+def test_centred_rewards_average_zero_and_rank_the_transitions_as_before(module_class, tmp_path):
+    th.manual_seed(0)
+    centred = module_class(OBS, ACTIONS, eta=0.01, normalize_reward="action", center_reward=True)
+    plain = module_class(OBS, ACTIONS, eta=0.01, normalize_reward="action")
+    rng = np.random.default_rng(0)
+    paid, paid_plain = [], []
+    for _ in range(400):  # VecEnv steps of 8 envs: errors of 4 actions at different usual sizes
+        actions = rng.integers(0, 4, 8)
+        error = th.as_tensor(rng.exponential(1.0 + actions, 8), dtype=th.float32)
+        paid.append(centred.reward_from_error(error, dones=np.zeros(8, dtype=bool), actions=actions))
+        paid_plain.append(plain.reward_from_error(error, dones=np.zeros(8, dtype=bool), actions=actions))
+    paid, paid_plain = np.concatenate(paid[100:]), np.concatenate(paid_plain[100:])
+    # uncentred, the normalised reward is eta per step on average; centred it is 0, with the same differences
+    assert paid_plain.mean() == pytest.approx(0.01, rel=0.1)
+    assert abs(paid.mean()) < 5e-4 and (paid < 0).any()
+    assert centred.reward_center.mean == pytest.approx(0.01, rel=0.1)
+    np.testing.assert_allclose(paid_plain - paid, centred.reward_center.mean, atol=2e-3)
+
+    # a batch that is not a VecEnv step (no dones) is centred without moving the mean; the mean survives a save
+    mean = centred.reward_center.mean
+    centred.reward_from_error(th.full((8,), 100.0), actions=np.zeros(8, dtype=int))
+    assert centred.reward_center.mean == mean
+    centred.save(tmp_path / "module.pt")
+    loaded = CuriosityModule.load(tmp_path / "module.pt")
+    assert loaded.center_reward and loaded.reward_center.get_state() == centred.reward_center.get_state()

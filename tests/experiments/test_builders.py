@@ -1,0 +1,31 @@
+"""The builders turn a TrainConfig's curiosity fields into the module the run trains."""
+
+from __future__ import annotations
+
+import pytest
+
+from sb3_ar4e import AR4EModule, ICMModule
+from sb3_ar4e.experiments import TrainConfig
+from sb3_ar4e.experiments.builders import make_curiosity_module, make_env
+
+
+@pytest.mark.parametrize(("method", "module_class"), [("ar4e", AR4EModule), ("icm", ICMModule)])
+def test_the_modules_reward_fields_come_from_the_config(method, module_class):
+    config = TrainConfig(method=method, n_envs=1, device="cpu", center_reward=True, eta=0.02)
+    venv = make_env(config)
+    try:
+        module = make_curiosity_module(config, venv)
+    finally:
+        venv.close()
+    assert isinstance(module, module_class)
+    assert module.center_reward and module.reward_center is not None
+    assert (module.eta, module.normalize_reward) == (0.02, "action")
+
+
+def test_centring_is_a_curiosity_field():
+    with pytest.raises(ValueError, match="center_reward set the curiosity module; method 'none' has none"):
+        TrainConfig(method="none", center_reward=True)
+    assert (
+        TrainConfig.from_saved({k: v for k, v in TrainConfig().to_dict().items() if k != "center_reward"}).center_reward
+        is False
+    )
