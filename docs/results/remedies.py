@@ -6,6 +6,8 @@ turn over r_i of a forward move, and success, for the runs kept under docs/resul
     python docs/results/remedies.py figure                # docs/results/remedies.png
     python docs/results/remedies.py figure --prefix ar4e-sparse-act-ep-s0 ar4e-sparse-act-ep-s1 ar4e-sparse-act-s \
         ar4e-sparse-bal ar4e-sparse-life --out docs/results/coverage.png   # the coverage screens
+    python docs/results/remedies.py success --prefix none-dense-lr7e-4-eps1e-8 none-dense-a3crate \
+        --out docs/results/dense-learner.png                              # success and entropy of the dense learners
 """
 
 from __future__ import annotations
@@ -127,9 +129,44 @@ def figure(path: Path, prefixes: tuple[str, ...] = ("ar4e",)) -> Path:
     return path
 
 
+def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000) -> Path:
+    """Success ratio and policy entropy per ``window`` steps against steps, a line per run.
+
+    :param path: the PNG to write
+    :param prefixes: draw the runs whose name starts with one of them
+    :param window: steps per point (a multiple of the summaries' 50k)
+    :return: ``path``
+    """
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    success_ax, entropy_ax = fig.subplots(1, 2)
+    for run in kept_runs(prefixes):
+        rows = windows(run)
+        points, entropy = [], []
+        for first in range(0, len(rows) - window // WINDOW + 1, window // WINDOW):
+            group = rows[first : first + window // WINDOW]
+            episodes = sum(row["episodes"] for row in group)
+            if episodes:
+                wins = sum(row["success"] * row["episodes"] for row in group if row["success"] is not None)
+                points.append((group[-1]["until_step"] / 1e6, 100 * wins / episodes))
+            values = [-row["train/entropy_loss"] for row in group if row.get("train/entropy_loss") is not None]
+            if values:
+                entropy.append((group[-1]["until_step"] / 1e6, sum(values) / len(values)))
+        if points:
+            success_ax.plot(*zip(*points, strict=True), marker="o", markersize=3, label=run.name)
+        if entropy:
+            entropy_ax.plot(*zip(*entropy, strict=True), marker="o", markersize=3, label=run.name)
+    success_ax.set_title(f"success ratio per {window // 1000}k steps (%)")
+    entropy_ax.set_title("policy entropy (ln 4 = 1.386: uniform)")
+    for ax in (success_ax, entropy_ax):
+        ax.set_xlabel("env steps (M)")
+    success_ax.legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    return path
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("command", choices=("collect", "table", "figure"))
+    parser.add_argument("command", choices=("collect", "table", "figure", "success"))
     parser.add_argument("runs", nargs="*", type=Path)
     parser.add_argument("--prefix", nargs="+", default=None, help="only runs whose name starts with one of these")
     parser.add_argument("--out", type=Path, default=HERE.parent / "remedies.png", help="figure: the PNG to write")
@@ -139,6 +176,8 @@ def main() -> None:
             print(collect(run))
     elif args.command == "table":
         print(table(tuple(args.prefix or ("",))))
+    elif args.command == "success":
+        print(success_figure(args.out, tuple(args.prefix or ("none",))))
     else:
         print(figure(args.out, tuple(args.prefix or ("ar4e",))))
 
