@@ -26,6 +26,8 @@ HERE = Path(__file__).resolve().parent / "remedies"
 WINDOW = 50_000
 #: A random agent's map cells per episode (docs/results.md) on each task.
 RANDOM_CELLS = {"dense": 11.0, "sparse": 10.5, "maze": 16.1}
+#: A random agent's success ratio (%) on dense MyWayHome (docs/results.md); on sparse and the maze it is ~0.
+RANDOM_SUCCESS = {"dense": 9.0}
 
 
 def collect(run_dir: Path) -> Path:
@@ -155,6 +157,9 @@ def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000)
             success_ax.plot(*zip(*points, strict=True), marker="o", markersize=3, label=run.name)
         if entropy:
             entropy_ax.plot(*zip(*entropy, strict=True), marker="o", markersize=3, label=run.name)
+    tasks = {task(run) for run in kept_runs(prefixes)}
+    if len(tasks) == 1 and (level := RANDOM_SUCCESS.get(tasks.pop())) is not None:
+        success_ax.axhline(level, color="grey", linestyle=":", linewidth=1, label="random agent")
     success_ax.set_title(f"success ratio per {window // 1000}k steps (%)")
     entropy_ax.set_title("policy entropy (ln 4 = 1.386: uniform)")
     for ax in (success_ax, entropy_ax):
