@@ -21,6 +21,8 @@ The models, each as a user would make it with ``n_steps=20``:
 - A2C("CnnPolicy"): SB3's defaults otherwise (NatureCNN, no LSTM, RMSprop)
 - RecurrentPPO-UH (only with ``--models``): RecurrentPPO as above on RecurrentA2C's network (universe head,
   one LSTM shared by linear heads), which leaves only the algorithms' and buffers' costs to compare
+- RecurrentA2C-A3C (only with ``--models``): RecurrentA2C with ``batch_size=n_steps``, A3C's update rate (one
+  Adam step per env's sequence, ``n_envs`` per rollout)
 """
 
 from __future__ import annotations
@@ -71,6 +73,9 @@ def build_models(n_steps: int, n_envs: int, device: str) -> dict[str, Callable[[
             "CnnLstmPolicy", venv, n_steps=n_steps, batch_size=n_steps * n_envs, n_epochs=1, device=device
         ),
         "A2C": lambda venv: A2C("CnnPolicy", venv, n_steps=n_steps, device=device),
+        "RecurrentA2C-A3C": lambda venv: RecurrentA2C(
+            "CnnLstmPolicy", venv, n_steps=n_steps, batch_size=n_steps, device=device
+        ),
         "RecurrentPPO-UH": lambda venv: RecurrentPPO(
             "CnnLstmPolicy",
             venv,
