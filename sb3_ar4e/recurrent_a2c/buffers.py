@@ -42,6 +42,15 @@ class RecurrentRolloutSamples(NamedTuple):
     episode_starts: th.Tensor
 
 
+def whole_sequence_batch_sizes(n_steps: int, n_envs: int) -> list[int]:
+    """The batch sizes that cut a rollout into equal groups of whole env sequences, smallest first.
+
+    :param n_steps: steps per env in a rollout (the length of a sequence)
+    :param n_envs: envs, i.e. sequences in a rollout
+    """
+    return [n_steps * k for k in range(1, n_envs + 1) if n_envs % k == 0]
+
+
 class RecurrentSequenceRolloutBuffer(RolloutBuffer):
     """SB3's :class:`RolloutBuffer` plus the LSTM states at the start of the rollout; :meth:`get` yields
     the rollout in order, as one batch of ``n_envs`` sequences of ``buffer_size`` steps or in groups of
@@ -117,7 +126,7 @@ class RecurrentSequenceRolloutBuffer(RolloutBuffer):
         """
         total = self.buffer_size * self.n_envs
         batch_size = total if batch_size is None else batch_size
-        if batch_size < 1 or batch_size % self.buffer_size or total % batch_size:
+        if batch_size not in whole_sequence_batch_sizes(self.buffer_size, self.n_envs):
             raise ValueError(
                 f"{type(self).__name__} yields whole env sequences of {self.buffer_size} steps: batch_size must "
                 f"be a multiple of {self.buffer_size} that divides the rollout's {total} samples; got {batch_size}"

@@ -7,7 +7,7 @@ from typing import Any
 from gymnasium import spaces
 from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
-from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
+from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer, whole_sequence_batch_sizes
 
 SUPPORTED_OBSERVATION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
 SUPPORTED_ACTION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
@@ -58,7 +58,7 @@ def check_batch_size(batch_size: int | None, n_steps: int, n_envs: int) -> None:
     """
     if batch_size is None:
         return
-    whole = [n_steps * k for k in range(1, n_envs + 1) if n_envs % k == 0]
+    whole = whole_sequence_batch_sizes(n_steps, n_envs)
     if isinstance(batch_size, bool) or not isinstance(batch_size, int) or batch_size not in whole:
         raise ValueError(
             f"RecurrentA2C's batch_size must be None (the whole rollout) or whole env sequences of n_steps={n_steps} "
