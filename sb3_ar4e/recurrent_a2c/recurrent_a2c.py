@@ -19,7 +19,8 @@ from torch.nn import functional as F
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
-from sb3_ar4e.recurrent_a2c.validation import check_arguments, check_batch_size, check_spaces
+from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationBuffer, self_imitation_step
+from sb3_ar4e.recurrent_a2c.validation import check_arguments, check_batch_size, check_self_imitation, check_spaces
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
 
@@ -39,6 +40,11 @@ class RecurrentA2C(OnPolicyAlgorithm):
     1.0 (n-step returns), entropy 0.01, value coefficient 0.5, gradient norm clipped at 40. A3C sums the
     losses over a rollout where SB3 averages them; Adam is insensitive to that scale, the clip is not.
 
+    ``sil_updates > 0`` adds self-imitation (Oh et al., 2018; :mod:`~sb3_ar4e.recurrent_a2c.self_imitation`):
+    after each A2C step, ``sil_updates`` more gradient steps replay past sequences whose Monte-Carlo return
+    beat the value, so that a rare success is learned from more than once. Its buffer is not saved with the
+    model: a loaded or resumed model starts with an empty one.
+
     :param policy: "CnnLstmPolicy", "MlpLstmPolicy" or a ``RecurrentActorCriticPolicy`` subclass
     :param env: the environment to learn from (if registered in Gym, can be str)
     :param learning_rate: learning rate, or a function of the remaining progress (1 to 0)
@@ -51,6 +57,12 @@ class RecurrentA2C(OnPolicyAlgorithm):
     :param normalize_advantage: normalise advantages per batch (not in A2C/A3C)
     :param batch_size: samples per gradient step, whole env sequences: None (default, A2C) for the whole
         rollout, ``n_steps`` for one env's rollout per step (A3C's update rate), or a multiple in between
+    :param sil_updates: self-imitation gradient steps per rollout (0: off; the SIL paper's A2C: 4)
+    :param sil_batch_size: transitions replayed per self-imitation step, whole sequences (SIL: 512)
+    :param sil_buffer_size: transitions the self-imitation buffer keeps (SIL: 1e5)
+    :param sil_value_coef: weight of the self-imitation value loss (SIL: 0.01)
+    :param sil_alpha: priority exponent of the replay (SIL: 0.6)
+    :param sil_beta: importance-weight exponent of the replay (SIL: 0.1)
     :param use_sde: use generalised State Dependent Exploration (Box actions)
     :param sde_sample_freq: sample a new gSDE noise matrix every n steps (-1: once per rollout)
     :param rollout_buffer_class: a :class:`RecurrentSequenceRolloutBuffer` subclass (None: that class)
@@ -84,6 +96,12 @@ class RecurrentA2C(OnPolicyAlgorithm):
         max_grad_norm: float = 40.0,
         normalize_advantage: bool = False,
         batch_size: int | None = None,
+        sil_updates: int = 0,
+        sil_batch_size: int = 160,
+        sil_buffer_size: int = 100_000,
+        sil_value_coef: float = 0.01,
+        sil_alpha: float = 0.6,
+        sil_beta: float = 0.1,
         use_sde: bool = False,
         sde_sample_freq: int = -1,
         rollout_buffer_class: type[RecurrentSequenceRolloutBuffer] | None = None,
@@ -98,6 +116,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
     ) -> None:
         rollout_buffer_class = rollout_buffer_class or RecurrentSequenceRolloutBuffer
         check_arguments(policy, self.policy_aliases, n_steps, rollout_buffer_class)
+        check_self_imitation(sil_updates, sil_batch_size, sil_buffer_size, n_steps)
         super().__init__(
             policy,
             env,
@@ -126,6 +145,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
             check_spaces(self.observation_space, self.action_space)
         self.normalize_advantage = normalize_advantage
         self.batch_size = batch_size
+        self.sil_updates, self.sil_batch_size, self.sil_buffer_size = sil_updates, sil_batch_size, sil_buffer_size
+        self.sil_value_coef, self.sil_alpha, self.sil_beta = sil_value_coef, sil_alpha, sil_beta
+        self.self_imitation: SelfImitationBuffer | None = None
         self._last_lstm_states: RNNStates | None = None
         if _init_setup_model:
             self._setup_model()
@@ -141,6 +163,19 @@ class RecurrentA2C(OnPolicyAlgorithm):
         if self.policy.lstm_critic is not None:
             vf_states = tuple(th.zeros_like(state) for state in pi_states)
         self._last_lstm_states = RNNStates(pi_states, vf_states)
+        if self.sil_updates > 0:
+            self.self_imitation = SelfImitationBuffer(
+                self.sil_buffer_size,
+                self.n_steps,
+                self.n_envs,
+                self.observation_space,
+                self.rollout_buffer.action_dim,
+                (lstm.num_layers, lstm.hidden_size),
+                gamma=self.gamma,
+                alpha=self.sil_alpha,
+                beta=self.sil_beta,
+                seed=self.seed,
+            )
 
     def collect_rollouts(
         self,
@@ -291,6 +326,11 @@ class RecurrentA2C(OnPolicyAlgorithm):
             for name, value in zip(totals, (policy_loss, value_loss, entropy_loss, loss, grad_norm), strict=True):
                 totals[name] += value.item()
 
+        if self.self_imitation is not None:
+            self.self_imitation.add_rollout(self.rollout_buffer, self._last_episode_starts)  # type: ignore[arg-type]
+            for _ in range(self.sil_updates):
+                self._train_self_imitation()
+
         explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/explained_variance", explained_var)
@@ -299,6 +339,19 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.logger.record(f"train/{name}", total / n_batches)
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
+
+    def _train_self_imitation(self) -> None:
+        """One self-imitation step on sequences drawn by priority; none until a stored step beat its value."""
+        assert self.self_imitation is not None
+        logged = self_imitation_step(
+            self.policy,
+            self.self_imitation,
+            self.sil_batch_size // self.n_steps,
+            self.sil_value_coef,
+            self.max_grad_norm,
+        )
+        for name, value in (logged or {}).items():
+            self.logger.record(f"train/{name}", value)
 
     def learn(
         self: SelfRecurrentA2C,
@@ -330,4 +383,4 @@ class RecurrentA2C(OnPolicyAlgorithm):
 
     def _excluded_save_params(self) -> list[str]:
         # tensors, not pickled: a loaded model starts from zero LSTM states (_setup_model), as RecurrentPPO
-        return [*super()._excluded_save_params(), "_last_lstm_states"]
+        return [*super()._excluded_save_params(), "_last_lstm_states", "self_imitation"]

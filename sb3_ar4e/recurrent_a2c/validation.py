@@ -64,3 +64,28 @@ def check_batch_size(batch_size: int | None, n_steps: int, n_envs: int) -> None:
             f"RecurrentA2C's batch_size must be None (the whole rollout) or whole env sequences of n_steps={n_steps} "
             f"that divide the {n_envs} envs' rollout: one of {whole}; got {batch_size!r}"
         )
+
+
+def check_self_imitation(updates: int, batch_size: int, buffer_size: int, n_steps: int) -> None:
+    """Raise a ValueError for a negative number of self-imitation updates, or (when they are on) a batch
+    that is not whole sequences of ``n_steps`` or a buffer smaller than one batch.
+
+    :param updates: self-imitation gradient steps per rollout (0: off)
+    :param batch_size: replayed transitions per step
+    :param buffer_size: transitions the self-imitation buffer keeps
+    :param n_steps: steps per env in a rollout (the length of a replayed sequence)
+    """
+    if isinstance(updates, bool) or not isinstance(updates, int) or updates < 0:
+        raise ValueError(f"RecurrentA2C's sil_updates must be an int >= 0 (0: no self-imitation), got {updates!r}")
+    if updates == 0:
+        return
+    if not isinstance(batch_size, int) or batch_size < n_steps or batch_size % n_steps:
+        raise ValueError(
+            f"RecurrentA2C's sil_batch_size replays whole sequences of n_steps={n_steps}: a positive multiple of "
+            f"{n_steps}; got {batch_size!r}"
+        )
+    if not isinstance(buffer_size, int) or buffer_size < batch_size:
+        raise ValueError(
+            f"RecurrentA2C's sil_buffer_size must hold at least one batch (sil_batch_size={batch_size}); "
+            f"got {buffer_size!r}"
+        )

@@ -79,3 +79,17 @@ def test_a_batch_size_that_is_not_whole_sequences_is_rejected(make_vec_env, batc
     # 3 envs x 4 steps: only 4 (one env) and 12 (all three) are whole sequences that divide the rollout
     with pytest.raises(ValueError, match=r"batch_size must be None .*one of \[4, 12\]; got " + str(batch_size)):
         RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv, n_envs=3), n_steps=4, batch_size=batch_size)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        (dict(sil_updates=-1), r"sil_updates must be an int >= 0 \(0: no self-imitation\), got -1"),
+        (dict(sil_updates=True), r"sil_updates must be an int >= 0 .*got True"),
+        (dict(sil_updates=1, sil_batch_size=6), r"sil_batch_size replays whole sequences of n_steps=4.*got 6"),
+        (dict(sil_updates=1, sil_batch_size=8, sil_buffer_size=4), r"sil_buffer_size must hold .*8\); got 4"),
+    ],
+)
+def test_bad_self_imitation_settings_are_rejected(make_vec_env, kwargs, message) -> None:
+    with pytest.raises(ValueError, match=message):
+        RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), n_steps=4, **kwargs)

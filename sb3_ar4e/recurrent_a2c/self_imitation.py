@@ -1,0 +1,260 @@
+"""Self-imitation learning (Oh, Guo, Singh & Lee, "Self-Imitation Learning", ICML 2018) for RecurrentA2C.
+
+Curiosity can lead an agent to a sparse goal by chance long before the policy gradient learns the way there:
+A2C uses each success once, in one rollout. Self-imitation keeps the agent's own past steps with their
+Monte-Carlo returns R and replays those whose return beat the current value, (R - V(s))+, so a rare success
+is learned from again and again. The loss is the paper's eq. 2-3:
+
+    L_policy = -log pi(a|s) * (R - V(s))+        L_value = 1/2 * ((R - V(s))+)^2
+
+Here the replayed unit is one env's sequence of a rollout (``n_steps`` steps) with the LSTM states the
+rollout started it from, kept once every episode it touches has ended. The stored LSTM state is that of the
+policy that collected the sequence; it goes stale as the policy changes, as in any recurrent replay.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+from sb3_contrib.common.recurrent.type_aliases import RNNStates
+
+from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
+
+# the SIL paper's code: -log pi clipped at 5, losses averaged over at least 64 samples with (R - V)+ > 0
+MAX_NEGATIVE_LOG_PROB = 5.0
+MIN_VALID_SAMPLES = 64
+
+
+class SelfImitationSamples(NamedTuple):
+    """Replayed sequences, flattened sequence-major: index ``sequence * n_steps + step``.
+
+    :param observations: observations
+    :param actions: actions taken
+    :param returns: discounted Monte-Carlo returns R of each step, to the end of its episode
+    :param episode_starts: 1.0 where an observation is the first of an episode
+    :param lstm_states: LSTM states before each sequence's first step, (n_layers, n_sequences, hidden)
+    :param weights: importance weights of the prioritised sampling, one per step
+    :param indices: buffer slots of the sequences, for :meth:`SelfImitationBuffer.update_priorities`
+    """
+
+    observations: th.Tensor
+    actions: th.Tensor
+    returns: th.Tensor
+    episode_starts: th.Tensor
+    lstm_states: RNNStates
+    weights: th.Tensor
+    indices: np.ndarray
+
+
+def discounted_returns(rewards: np.ndarray, episode_ends: np.ndarray, gamma: float) -> np.ndarray:
+    """Each step's discounted return to the end of its episode; NaN for steps of an episode still running.
+
+    :param rewards: rewards of consecutive steps of one env, shape (T,)
+    :param episode_ends: True where the episode ended with that step, shape (T,)
+    :param gamma: discount factor
+    """
+    returns = np.empty(len(rewards), dtype=np.float64)
+    running = np.nan  # the last episode has not ended unless episode_ends[-1] says so
+    for step in reversed(range(len(rewards))):
+        running = rewards[step] + (0.0 if episode_ends[step] else gamma * running)
+        returns[step] = running
+    return returns
+
+
+class SelfImitationBuffer:
+    """A FIFO store of env sequences with their returns, sampled in proportion to a priority
+    ``max over the sequence of (R - V)+`` raised to ``alpha``, with importance weights ``(N * P)^-beta``
+    (prioritised replay as the SIL paper uses it).
+
+    :param capacity: transitions kept (the SIL paper: 1e5); the oldest sequences go first
+    :param n_steps: steps per sequence (the rollout length)
+    :param n_envs: envs of a rollout
+    :param observation_space: observation space; frames are kept in its dtype (uint8 for images)
+    :param action_dim: action dimensions as the rollout buffer stores them
+    :param lstm_shape: (n_layers, hidden) of the policy's LSTM
+    :param gamma: discount factor of the returns
+    :param alpha: priority exponent (SIL: 0.6)
+    :param beta: importance-weight exponent (SIL: 0.1)
+    :param seed: seed of the sampling
+    """
+
+    def __init__(
+        self,
+        capacity: int,
+        n_steps: int,
+        n_envs: int,
+        observation_space: spaces.Space,
+        action_dim: int,
+        lstm_shape: tuple[int, int],
+        gamma: float = 0.99,
+        alpha: float = 0.6,
+        beta: float = 0.1,
+        seed: int | None = None,
+    ) -> None:
+        if capacity < n_steps:
+            raise ValueError(f"the self-imitation buffer must hold at least one sequence of {n_steps} steps")
+        self.n_sequences = capacity // n_steps
+        self.n_steps, self.n_envs, self.gamma, self.alpha, self.beta = n_steps, n_envs, gamma, alpha, beta
+        shape = (self.n_sequences, n_steps)
+        self.observations = np.zeros(shape + observation_space.shape, dtype=observation_space.dtype)
+        self.actions = np.zeros((*shape, action_dim), dtype=np.float32)
+        self.returns = np.zeros(shape, dtype=np.float32)
+        self.episode_starts = np.zeros(shape, dtype=np.float32)
+        # hidden and cell states of the actor's and the critic's LSTMs, in that order
+        self.lstm_states = np.zeros((self.n_sequences, 4, *lstm_shape), dtype=np.float32)
+        self.priorities = np.zeros(self.n_sequences, dtype=np.float64)
+        self.pos, self.size = 0, 0
+        # per env: the sequences whose last episode is still running, as dicts of arrays
+        self.pending: list[list[dict[str, np.ndarray]]] = [[] for _ in range(n_envs)]
+        self.rng = np.random.default_rng(seed)
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add_rollout(self, rollout_buffer: RecurrentSequenceRolloutBuffer, last_episode_starts: np.ndarray) -> None:
+        """Take a full rollout's sequences; store those whose episodes have all ended, with their returns.
+
+        :param rollout_buffer: the rollout just collected (its rewards are what the policy trains on)
+        :param last_episode_starts: the envs' episode-start flags after the rollout's last step
+        """
+        assert rollout_buffer.initial_lstm_states is not None
+        (pi_h, pi_c), (vf_h, vf_c) = rollout_buffer.initial_lstm_states
+        states = th.stack([pi_h, pi_c, vf_h, vf_c]).cpu().numpy()  # (4, n_layers, n_envs, hidden)
+        for env in range(self.n_envs):
+            self.pending[env].append(
+                {
+                    "observations": rollout_buffer.observations[:, env].astype(self.observations.dtype),
+                    "actions": rollout_buffer.actions[:, env].reshape(self.n_steps, -1),
+                    "rewards": rollout_buffer.rewards[:, env].copy(),
+                    "episode_starts": rollout_buffer.episode_starts[:, env].copy(),
+                    "values": rollout_buffer.values[:, env].copy(),
+                    "lstm_states": states[:, :, env].copy(),
+                }
+            )
+            self._store_finished(env, bool(last_episode_starts[env]))
+
+    def _store_finished(self, env: int, ends_last_step: bool) -> None:
+        pending = self.pending[env]
+        episode_starts = np.concatenate([sequence["episode_starts"] for sequence in pending])
+        # a step ends its episode where the next step starts one
+        episode_ends = np.append(episode_starts[1:] > 0, ends_last_step)
+        rewards = np.concatenate([sequence["rewards"] for sequence in pending])
+        returns = discounted_returns(rewards, episode_ends, self.gamma).reshape(len(pending), self.n_steps)
+        finished = int(np.isfinite(returns).all(axis=1).sum())  # running episodes are at the end
+        for sequence, sequence_returns in zip(pending[:finished], returns[:finished], strict=True):
+            self._add(sequence, sequence_returns)
+        del pending[:finished]
+
+    def _add(self, sequence: dict[str, np.ndarray], returns: np.ndarray) -> None:
+        slot = self.pos
+        self.observations[slot] = sequence["observations"]
+        self.actions[slot] = sequence["actions"]
+        self.returns[slot] = returns
+        self.episode_starts[slot] = sequence["episode_starts"]
+        self.lstm_states[slot] = sequence["lstm_states"]
+        self.priorities[slot] = np.clip(returns - sequence["values"], 0.0, None).max()
+        self.pos = (self.pos + 1) % self.n_sequences
+        self.size = min(self.size + 1, self.n_sequences)
+
+    def sample(self, n_sequences: int, device: th.device | str) -> SelfImitationSamples | None:
+        """Draw sequences by priority (with replacement); None while no stored step beat its value.
+
+        :param n_sequences: sequences to draw
+        :param device: device of the returned tensors
+        """
+        priorities = self.priorities[: self.size]
+        if not (priorities > 0).any():
+            return None
+        scaled = priorities**self.alpha
+        probabilities = scaled / scaled.sum()
+        indices = self.rng.choice(self.size, size=n_sequences, p=probabilities)
+        weights = (self.size * probabilities[indices]) ** -self.beta
+        weights = np.repeat(weights / weights.max(), self.n_steps)
+        # (n_sequences, 4, n_layers, hidden) -> (4, n_layers, n_sequences, hidden), the LSTM's layout
+        states = th.as_tensor(np.ascontiguousarray(self.lstm_states[indices].transpose(1, 2, 0, 3)), device=device)
+
+        def flat(array: np.ndarray) -> th.Tensor:
+            return th.as_tensor(array[indices].reshape(n_sequences * self.n_steps, *array.shape[2:]), device=device)
+
+        return SelfImitationSamples(
+            observations=flat(self.observations).float(),
+            actions=flat(self.actions),
+            returns=flat(self.returns),
+            episode_starts=flat(self.episode_starts),
+            lstm_states=RNNStates((states[0], states[1]), (states[2], states[3])),
+            weights=th.as_tensor(weights, dtype=th.float32, device=device),
+            indices=indices,
+        )
+
+    def update_priorities(self, indices: np.ndarray, advantages: np.ndarray) -> None:
+        """Set the replayed sequences' priorities to their new ``max (R - V)+``.
+
+        :param indices: buffer slots, as sampled
+        :param advantages: (R - V)+ of their steps, shape (len(indices) * n_steps,)
+        """
+        self.priorities[indices] = advantages.reshape(len(indices), self.n_steps).max(axis=1)
+
+
+def self_imitation_loss(
+    values: th.Tensor, log_prob: th.Tensor, samples: SelfImitationSamples
+) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    """The SIL paper's policy and value losses on replayed steps, averaged over the steps whose return beat
+    their value (at least :data:`MIN_VALID_SAMPLES` of them, so a handful of steps cannot take a full step).
+
+    :param values: V(s) of the replayed steps, with gradient
+    :param log_prob: log pi(a|s) of the replayed actions, with gradient
+    :param samples: the replayed sequences
+    :return: policy loss, value loss, and the clipped advantages (R - V)+ (detached)
+    """
+    advantages = (samples.returns - values).clamp(min=0.0)
+    n_valid = max(int((advantages > 0).sum()), MIN_VALID_SAMPLES)
+    negative_log_prob = (-log_prob).clamp(max=MAX_NEGATIVE_LOG_PROB)
+    policy_loss = (samples.weights * advantages.detach() * negative_log_prob).sum() / n_valid
+    value_loss = 0.5 * (samples.weights * advantages.square()).sum() / n_valid
+    return policy_loss, value_loss, advantages.detach()
+
+
+def self_imitation_step(
+    policy: RecurrentActorCriticPolicy,
+    buffer: SelfImitationBuffer,
+    n_sequences: int,
+    value_coef: float,
+    max_grad_norm: float,
+) -> dict[str, float] | None:
+    """One gradient step of the policy's optimizer on ``n_sequences`` replayed sequences, then their new
+    priorities; nothing while no stored step beat its value.
+
+    :param policy: the recurrent actor-critic policy, with its optimizer
+    :param buffer: the self-imitation buffer
+    :param n_sequences: sequences per step
+    :param value_coef: weight of the value loss (SIL: 0.01)
+    :param max_grad_norm: the gradient norm is clipped to this value
+    :return: the losses, the share of replayed steps that still beat their value, and the buffer's size
+    """
+    samples = buffer.sample(n_sequences, policy.device)
+    if samples is None:
+        return None
+    actions = samples.actions
+    if isinstance(policy.action_space, spaces.Discrete):
+        actions = actions.long().flatten()
+    values, log_prob, _ = policy.evaluate_actions(
+        samples.observations, actions, samples.lstm_states, samples.episode_starts
+    )
+    policy_loss, value_loss, advantages = self_imitation_loss(values.flatten(), log_prob, samples)
+    loss = policy_loss + value_coef * value_loss
+
+    policy.optimizer.zero_grad()
+    loss.backward()
+    th.nn.utils.clip_grad_norm_(policy.parameters(), max_grad_norm)
+    policy.optimizer.step()
+    buffer.update_priorities(samples.indices, advantages.cpu().numpy())
+    return {
+        "sil_policy_loss": policy_loss.item(),
+        "sil_value_loss": value_loss.item(),
+        "sil_valid_fraction": (advantages > 0).float().mean().item(),
+        "sil_buffer_transitions": float(len(buffer) * buffer.n_steps),
+    }

@@ -1,0 +1,185 @@
+"""Self-imitation: sequences are stored once their episodes end, with the right Monte-Carlo returns, LSTM
+states and priorities; replay is by priority; the loss only pulls towards steps whose return beat the value;
+RecurrentA2C's self-imitation steps make the replayed actions more likely, and a saved model keeps the
+settings but not the buffer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_ar4e import RecurrentA2C
+from sb3_ar4e.recurrent_a2c.self_imitation import (
+    MIN_VALID_SAMPLES,
+    SelfImitationSamples,
+    discounted_returns,
+    self_imitation_loss,
+)
+
+from .recurrent_a2c_helpers import CueMemoryEnv, EpisodeClockEnv, collect_rollout
+
+GAMMA = 0.9
+
+
+def test_discounted_returns_stop_at_episode_ends_and_leave_a_running_episode_unknown() -> None:
+    rewards = np.array([0.0, 1.0, 0.0, 0.0, 2.0, 5.0])
+    ends = np.array([False, True, False, False, True, False])
+    returns = discounted_returns(rewards, ends, GAMMA)
+    np.testing.assert_allclose(returns[:5], [GAMMA, 1.0, GAMMA**2 * 2, GAMMA * 2, 2.0])
+    assert np.isnan(returns[5])
+
+
+def clock_model(make_vec_env, **kwargs) -> RecurrentA2C:
+    """Two envs of 5-step episodes (reward 1 at the last step), rollouts of 3 steps, self-imitation on."""
+    return RecurrentA2C(
+        "MlpLstmPolicy",
+        make_vec_env(lambda: EpisodeClockEnv(episode_length=5), n_envs=2),
+        n_steps=3,
+        gamma=GAMMA,
+        sil_updates=1,
+        sil_batch_size=3,
+        policy_kwargs=dict(lstm_hidden_size=4),
+        seed=0,
+        **kwargs,
+    )
+
+
+def test_sequences_are_stored_once_their_episodes_end_with_their_returns_states_and_priorities(
+    make_vec_env,
+) -> None:
+    model = clock_model(make_vec_env)
+    buffer = model.self_imitation
+    assert buffer is not None
+    initial_states, values = [], []
+    for _ in range(4):
+        collect_rollout(model)
+        (pi_h, pi_c), (vf_h, vf_c) = model.rollout_buffer.initial_lstm_states
+        initial_states.append(th.stack([pi_h, pi_c, vf_h, vf_c]).numpy())
+        values.append(model.rollout_buffer.values.copy())
+        buffer.add_rollout(model.rollout_buffer, model._last_episode_starts)
+        # steps 0-4 are the first episode, 5-9 the second, 10-11 start the third
+        stored_per_env = {1: 0, 2: 1, 3: 1, 4: 3}[len(initial_states)]
+        assert len(buffer) == 2 * stored_per_env
+        assert [len(pending) for pending in buffer.pending] == [len(initial_states) - stored_per_env] * 2
+
+    # stored in order: both envs' first rollouts after rollout 2, then env 0's second and third, then env 1's
+    slots = {(0, 0): 0, (1, 0): 1, (0, 1): 2, (0, 2): 3, (1, 1): 4, (1, 2): 5}
+    episode_returns = [GAMMA**4, GAMMA**3, GAMMA**2, GAMMA, 1.0]
+    expected = np.array(episode_returns + episode_returns[:4]).reshape(3, 3)
+    for env in range(2):
+        for rollout in range(3):
+            slot = slots[env, rollout]
+            np.testing.assert_allclose(buffer.returns[slot], expected[rollout], rtol=1e-6)
+            np.testing.assert_array_equal(buffer.lstm_states[slot], initial_states[rollout][:, :, env])
+            advantage = expected[rollout] - values[rollout][:, env]
+            assert buffer.priorities[slot] == pytest.approx(max(advantage.max(), 0.0), rel=1e-5)
+    np.testing.assert_array_equal(buffer.episode_starts[0], [1.0, 0.0, 0.0])
+    np.testing.assert_array_equal(buffer.episode_starts[2], [0.0, 0.0, 1.0])
+
+
+def test_replay_draws_by_priority_with_the_stored_states_and_weights_at_most_one(make_vec_env) -> None:
+    model = clock_model(make_vec_env)
+    buffer = model.self_imitation
+    assert buffer is not None
+    assert buffer.sample(4, "cpu") is None  # nothing stored yet
+    for _ in range(4):
+        collect_rollout(model)
+        buffer.add_rollout(model.rollout_buffer, model._last_episode_starts)
+    buffer.priorities[: len(buffer)] = 0.0
+    assert buffer.sample(4, "cpu") is None  # no stored step beats its value
+    buffer.priorities[3] = 1.0
+    samples = buffer.sample(5, "cpu")
+    assert samples is not None
+    np.testing.assert_array_equal(samples.indices, [3] * 5)
+    assert samples.observations.shape == (15, 2) and samples.returns.shape == (15,)
+    np.testing.assert_allclose(samples.returns[:3].numpy(), buffer.returns[3])
+    assert samples.lstm_states.pi[0].shape == (1, 5, 4)
+    np.testing.assert_array_equal(samples.lstm_states.vf[1][0, 2].numpy(), buffer.lstm_states[3, 3, 0])
+
+    buffer.priorities[: len(buffer)] = np.linspace(0.1, 1.0, len(buffer))
+    counts = np.bincount(buffer.sample(3000, "cpu").indices, minlength=len(buffer))
+    assert counts[-1] > 2 * counts[0]
+    samples = buffer.sample(50, "cpu")
+    assert float(samples.weights.max()) == pytest.approx(1.0) and float(samples.weights.min()) > 0
+
+
+def replayed(returns: list[float]) -> SelfImitationSamples:
+    n = len(returns)
+    return SelfImitationSamples(
+        observations=th.zeros(n, 1),
+        actions=th.zeros(n),
+        returns=th.tensor(returns),
+        episode_starts=th.zeros(n),
+        lstm_states=None,  # type: ignore[arg-type]
+        weights=th.ones(n),
+        indices=np.zeros(1, dtype=int),
+    )
+
+
+def test_the_loss_pulls_only_towards_steps_whose_return_beat_the_value() -> None:
+    values = th.tensor([0.5, 0.5, 0.5], requires_grad=True)
+    log_prob = th.tensor([-1.0, -1.0, -8.0], requires_grad=True)
+    policy_loss, value_loss, advantages = self_imitation_loss(values, log_prob, replayed([1.5, 0.2, 2.5]))
+    np.testing.assert_allclose(advantages.numpy(), [1.0, 0.0, 2.0])
+    # -log pi is clipped at 5; the mean is over at least MIN_VALID_SAMPLES steps
+    assert policy_loss.item() == pytest.approx((1.0 * 1.0 + 2.0 * 5.0) / MIN_VALID_SAMPLES)
+    assert value_loss.item() == pytest.approx(0.5 * (1.0 + 4.0) / MIN_VALID_SAMPLES)
+    (policy_loss + value_loss).backward()
+    assert log_prob.grad is not None and values.grad is not None
+    # no pull from the step below its value, none through the clipped -log pi
+    assert log_prob.grad[1] == 0 and log_prob.grad[2] == 0 and log_prob.grad[0] < 0
+    assert values.grad[1] == 0 and values.grad[0] < 0
+
+
+def test_self_imitation_steps_make_the_replayed_actions_more_likely(make_vec_env) -> None:
+    model = RecurrentA2C(
+        "MlpLstmPolicy",
+        make_vec_env(CueMemoryEnv, n_envs=4),
+        n_steps=5,
+        learning_rate=3e-3,
+        sil_updates=1,
+        sil_batch_size=20,
+        policy_kwargs=dict(lstm_hidden_size=8),
+        seed=0,
+    )
+    buffer = model.self_imitation
+    assert buffer is not None
+    for _ in range(3):
+        collect_rollout(model)
+        buffer.add_rollout(model.rollout_buffer, model._last_episode_starts)
+    assert len(buffer) > 0
+    # every stored step took action 1 and returned far more than the value
+    buffer.actions[: len(buffer)] = 1.0
+    buffer.returns[: len(buffer)] = 10.0
+    buffer.priorities[: len(buffer)] = 1.0
+
+    def probability_of_action_1() -> float:
+        samples = buffer.sample(len(buffer), model.device)
+        assert samples is not None
+        with th.no_grad():
+            _, log_prob, _ = model.policy.evaluate_actions(
+                samples.observations, th.ones(len(samples.returns)), samples.lstm_states, samples.episode_starts
+            )
+        return float(log_prob.exp().mean())
+
+    before = probability_of_action_1()
+    for _ in range(30):
+        model._train_self_imitation()
+    assert probability_of_action_1() > before + 0.1
+
+
+def test_learn_runs_self_imitation_and_a_loaded_model_keeps_settings_not_the_buffer(make_vec_env, tmp_path) -> None:
+    model = clock_model(make_vec_env, sil_buffer_size=30, sil_value_coef=0.5)
+    model.learn(60)
+    assert model.self_imitation is not None and len(model.self_imitation) > 0
+    assert "train/sil_policy_loss" in model.logger.name_to_value
+    model.save(tmp_path / "model.zip")
+    loaded = RecurrentA2C.load(tmp_path / "model.zip", env=model.env)
+    assert (loaded.sil_updates, loaded.sil_buffer_size, loaded.sil_value_coef) == (1, 30, 0.5)
+    assert loaded.self_imitation is not None and len(loaded.self_imitation) == 0
+
+
+def test_without_self_imitation_there_is_no_buffer(make_vec_env) -> None:
+    model = RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), n_steps=5)
+    assert model.sil_updates == 0 and model.self_imitation is None
