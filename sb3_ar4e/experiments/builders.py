@@ -173,6 +173,8 @@ def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
         kwargs["use_rms_prop"] = False  # the paper's Adam, not SB3's RMSprop default
     if config.algo in ("ppo", "recurrent_ppo"):
         kwargs["batch_size"] = config.n_steps * config.n_envs
+    if config.algo == "recurrent_a2c":
+        kwargs["sil_updates"] = config.sil_updates
     kwargs.update(config.algo_kwargs)
     kwargs["policy_kwargs"] = {**policy_kwargs, **kwargs.get("policy_kwargs", {})}
     return kwargs

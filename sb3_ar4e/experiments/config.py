@@ -217,6 +217,8 @@ class TrainConfig:
         None: SB3's 1e-5, which is larger than the square root of the policy head's gradient moments here
         (measured: 2e-7) and so damped its updates about 50-fold
     :param lstm_hidden_size: LSTM units of the recurrent policies (paper: 256)
+    :param sil_updates: self-imitation steps per rollout of ``RecurrentA2C`` (Oh et al., 2018: replay past steps
+        whose return beat the value); 0, the paper's agent, is off. Needs ``algo="recurrent_a2c"``
     :param algo_kwargs: further keyword arguments of the algorithm class (e.g. PPO's ``n_epochs``)
     :param env_kwargs: keyword arguments of ``MyWayHomeEnv`` (defaults: action repeat 4, 2100-tic episodes)
     :param frame_stack: observations are the last this many frames, as channels (SB3's ``VecFrameStack``), for
@@ -273,6 +275,7 @@ class TrainConfig:
     max_grad_norm: float = 40.0
     adam_eps: float | None = 1e-8
     lstm_hidden_size: int = 256
+    sil_updates: int = 0
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     frame_stack: int = 1
@@ -293,6 +296,8 @@ class TrainConfig:
         self.task = _choice(self.task, TASKS, "task")
         self.setting = normalize_setting(self.setting)
         self.losses = canonical_loss_row(self.losses)
+        if self.sil_updates and self.algo != "recurrent_a2c":
+            raise ValueError(f"sil_updates (self-imitation) is a RecurrentA2C option; got algo={self.algo!r}")
         if self.share_features and self.method != "ar4e":
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
         if self.lifelong_novelty and self.episodic_novelty is None:
@@ -490,6 +495,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "lifelong_novelty": False,
     "frame_stack": 1,
     "center_reward": False,
+    "sil_updates": 0,
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
@@ -508,6 +514,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "adam_eps": None,
         "learning_rate": 1e-4,
         "share_features": True,
+        "sil_updates": 0,
     },
 }
 

@@ -58,7 +58,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
     :param batch_size: samples per gradient step, whole env sequences: None (default, A2C) for the whole
         rollout, ``n_steps`` for one env's rollout per step (A3C's update rate), or a multiple in between
     :param sil_updates: self-imitation gradient steps per rollout (0: off; the SIL paper's A2C: 4)
-    :param sil_batch_size: transitions replayed per self-imitation step, whole sequences (SIL: 512)
+    :param sil_batch_size: transitions replayed per self-imitation step, whole sequences; None: twice the
+        rollout (320 with 8 envs x 20 steps, as measured here; SIL: 512)
     :param sil_buffer_size: transitions the self-imitation buffer keeps (SIL: 1e5)
     :param sil_value_coef: weight of the self-imitation value loss (SIL: 0.01)
     :param sil_alpha: priority exponent of the replay (SIL: 0.6)
@@ -97,7 +98,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         normalize_advantage: bool = False,
         batch_size: int | None = None,
         sil_updates: int = 0,
-        sil_batch_size: int = 160,
+        sil_batch_size: int | None = None,
         sil_buffer_size: int = 100_000,
         sil_value_coef: float = 0.01,
         sil_alpha: float = 0.6,
@@ -116,7 +117,6 @@ class RecurrentA2C(OnPolicyAlgorithm):
     ) -> None:
         rollout_buffer_class = rollout_buffer_class or RecurrentSequenceRolloutBuffer
         check_arguments(policy, self.policy_aliases, n_steps, rollout_buffer_class)
-        check_self_imitation(sil_updates, sil_batch_size, sil_buffer_size, n_steps)
         super().__init__(
             policy,
             env,
@@ -154,6 +154,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
 
     def _setup_model(self) -> None:
         check_batch_size(self.batch_size, self.n_steps, self.n_envs)
+        if self.sil_batch_size is None:
+            self.sil_batch_size = 2 * self.n_steps * self.n_envs
+        check_self_imitation(self.sil_updates, self.sil_batch_size, self.sil_buffer_size, self.n_steps)
         super()._setup_model()
         lstm = self.policy.lstm_actor
         state_shape = (lstm.num_layers, self.n_envs, lstm.hidden_size)
@@ -346,7 +349,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         logged = self_imitation_step(
             self.policy,
             self.self_imitation,
-            self.sil_batch_size // self.n_steps,
+            self.sil_batch_size // self.n_steps,  # type: ignore[operator]
             self.sil_value_coef,
             self.max_grad_norm,
         )

@@ -29,3 +29,15 @@ def test_centring_is_a_curiosity_field():
         TrainConfig.from_saved({k: v for k, v in TrainConfig().to_dict().items() if k != "center_reward"}).center_reward
         is False
     )
+
+
+def test_self_imitation_reaches_recurrent_a2c_and_is_refused_for_other_algorithms():
+    from sb3_ar4e.experiments.builders import algorithm_kwargs
+
+    assert algorithm_kwargs(TrainConfig(sil_updates=2))["sil_updates"] == 2
+    assert algorithm_kwargs(TrainConfig())["sil_updates"] == 0
+    with pytest.raises(ValueError, match=r"sil_updates \(self-imitation\) is a RecurrentA2C option; got algo='ppo'"):
+        TrainConfig(algo="ppo", sil_updates=1)
+    # a run saved before the field existed had no self-imitation
+    saved = {k: v for k, v in TrainConfig().to_dict().items() if k != "sil_updates"}
+    assert TrainConfig.from_saved(saved).sil_updates == 0
