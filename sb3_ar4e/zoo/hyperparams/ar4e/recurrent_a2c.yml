@@ -13,6 +13,7 @@ sb3_ar4e/MyWayHome-Dense-v0: &defaults
   ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 40.0
+  sil_updates: 0  # self-imitation steps per rollout (beyond the paper; train --set sil_updates=N)
   monitor_kwargs: "dict(info_keywords=('is_success',))"
   vec_env_wrapper:
     - sb3_ar4e.AR4ERewardWrapper:
