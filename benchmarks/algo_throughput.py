@@ -23,6 +23,9 @@ The models, each as a user would make it with ``n_steps=20``:
   one LSTM shared by linear heads), which leaves only the algorithms' and buffers' costs to compare
 - RecurrentA2C-A3C (only with ``--models``): RecurrentA2C with ``batch_size=n_steps``, A3C's update rate (one
   Adam step per env's sequence, ``n_envs`` per rollout)
+- RecurrentA2C-SIL (only with ``--models``): RecurrentA2C with ``sil_updates=2``, two self-imitation steps of
+  twice the rollout after each update. Its buffer keeps a sequence only once its episode ends (525 steps on
+  MyWayHome's timeouts), so give it ``--seconds`` of 30 or more, or it is timed before it replays anything
 """
 
 from __future__ import annotations
@@ -75,6 +78,9 @@ def build_models(n_steps: int, n_envs: int, device: str) -> dict[str, Callable[[
         "A2C": lambda venv: A2C("CnnPolicy", venv, n_steps=n_steps, device=device),
         "RecurrentA2C-A3C": lambda venv: RecurrentA2C(
             "CnnLstmPolicy", venv, n_steps=n_steps, batch_size=n_steps, device=device
+        ),
+        "RecurrentA2C-SIL": lambda venv: RecurrentA2C(
+            "CnnLstmPolicy", venv, n_steps=n_steps, sil_updates=2, device=device
         ),
         "RecurrentPPO-UH": lambda venv: RecurrentPPO(
             "CnnLstmPolicy",
