@@ -68,7 +68,8 @@ def discounted_returns(rewards: np.ndarray, episode_ends: np.ndarray, gamma: flo
 class SelfImitationBuffer:
     """A FIFO store of env sequences with their returns, sampled in proportion to a priority
     ``max over the sequence of (R - V)+`` raised to ``alpha``, with importance weights ``(N * P)^-beta``
-    (prioritised replay as the SIL paper uses it).
+    (prioritised replay as the SIL paper uses it). A sequence waits, per env, until the last episode it
+    touches ends, since its returns are not known before: an env whose episodes never end adds nothing.
 
     :param capacity: transitions kept (the SIL paper: 1e5); the oldest sequences go first
     :param n_steps: steps per sequence (the rollout length)
