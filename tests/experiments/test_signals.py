@@ -11,6 +11,14 @@ from sb3_ar4e.experiments.checkpoints import MODEL_FILE, CheckpointState, read_c
 from sb3_ar4e.experiments.signals import interrupts_held, sigterm_as_interrupt
 
 
+@pytest.fixture(autouse=True)
+def python_sigint_handler():
+    """Python's own Ctrl-C handler, even when pytest runs as a background job (whose shell ignores SIGINT)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def test_a_held_ctrl_c_arrives_after_the_block_and_the_handlers_come_back():
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
     finished = False
