@@ -143,6 +143,8 @@ class SelfImitationBuffer:
         episode_starts = np.concatenate([sequence["episode_starts"] for sequence in pending])
         # a step ends its episode where the next step starts one
         episode_ends = np.append(episode_starts[1:] > 0, ends_last_step)
+        if not episode_ends.any():  # every pending sequence still waits for the same episode
+            return
         rewards = np.concatenate([sequence["rewards"] for sequence in pending])
         returns = discounted_returns(rewards, episode_ends, self.gamma).reshape(len(pending), self.n_steps)
         finished = int(np.isfinite(returns).all(axis=1).sum())  # running episodes are at the end
