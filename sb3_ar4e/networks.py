@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import torch as th
+import torch.nn.functional as F
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
@@ -122,8 +123,11 @@ class StateTransitionNetwork(nn.Module):
     """AR4E's forward model f(s, a) (Table I, eq. 2): Conv1, Conv2 on the state, concat the ARM response,
     Conv3 (40 -> 40), Conv4 (40 -> 32), FC1 (-> 256, ELU), FC2 (-> 256).
 
-    It is split at the concat so the trunk (Conv1-2) of a state is computed once and shared by every
-    action it is combined with (f(s_t, a_t), f(s_t, a~), f(s_t, no action)).
+    It is split where the state and the action meet, so each is computed once and shared by every pairing
+    (f(s_t, a_t), f(s_t, a~), f(s_t, no action)). Conv3 is linear in its concatenated input, so its output is
+    the sum of its response to the 32 state channels (:meth:`state_projection`, once per state) and to the 8
+    ARM channels (:meth:`action_projections`, once per action code); only the ELU and the layers after it run
+    per pairing. The weights are Table I's, one Conv3 over the 40 channels, so a saved state loads as before.
 
     :param in_channels: channels of the input image
     :param height: image height in pixels
@@ -148,6 +152,43 @@ class StateTransitionNetwork(nn.Module):
         )
         self.feature_dim = feature_dim
 
+    def _conv3(self, inputs: th.Tensor, channels: slice, bias: th.Tensor | None) -> th.Tensor:
+        conv3 = self.head[0][0]
+        return F.conv2d(inputs, conv3.weight[:, channels], bias, conv3.stride, conv3.padding)
+
+    def state_projection(self, trunk_features: th.Tensor) -> th.Tensor:
+        """Conv3's response to the state's channels, bias included, before its ELU.
+
+        :param trunk_features: Conv2 output, shape (batch, 32, h, w)
+        :return: shape (batch, 40, h3, w3)
+        """
+        return self._conv3(trunk_features, slice(None, UNIVERSE_FILTERS), self.head[0][0].bias)
+
+    def action_projection(self, arm_responses: th.Tensor) -> th.Tensor:
+        """Conv3's response to the ARM's channels, before its ELU.
+
+        :param arm_responses: ARM output, shape (batch, 8, h, w)
+        :return: shape (batch, 40, h3, w3)
+        """
+        return self._conv3(arm_responses, slice(UNIVERSE_FILTERS, None), None)
+
+    def action_projections(self) -> th.Tensor:
+        """:meth:`action_projection` of every action code's ARM response.
+
+        :return: shape (n_codes, 40, h3, w3)
+        """
+        return self.action_projection(self.arm.responses())
+
+    def predict_projected(self, state_projection: th.Tensor, action_projection: th.Tensor) -> th.Tensor:
+        """f from the two halves of Conv3: the rest of the head on their sum.
+
+        :param state_projection: :meth:`state_projection` of the states, shape (batch, 40, h3, w3)
+        :param action_projection: :meth:`action_projection` of the actions, the same shape or one action's
+            (40, h3, w3) for every state
+        :return: predicted features, shape (batch, feature_dim)
+        """
+        return self.head[1:](F.elu(state_projection + action_projection))
+
     def predict(self, trunk_features: th.Tensor, arm_responses: th.Tensor) -> th.Tensor:
         """f from trunk features and ARM responses computed beforehand.
 
@@ -155,14 +196,14 @@ class StateTransitionNetwork(nn.Module):
         :param arm_responses: ARM output, shape (batch, 8, h, w)
         :return: predicted features, shape (batch, feature_dim)
         """
-        return self.head(th.cat([trunk_features, arm_responses], dim=1))
+        return self.predict_projected(self.state_projection(trunk_features), self.action_projection(arm_responses))
 
     def forward(self, images: th.Tensor, codes: th.Tensor) -> th.Tensor:
         """:param images: float images, channel-first, in [0, 1]
         :param codes: int64 action codes, shape (batch,)
         :return: f(s, a), shape (batch, feature_dim)
         """
-        return self.predict(self.trunk(images), self.arm(codes))
+        return self.predict_projected(self.state_projection(self.trunk(images)), self.action_projections()[codes])
 
 
 def inverse_model(

@@ -86,8 +86,8 @@ class AR4EFeaturesExtractor(BaseFeaturesExtractor):
         images = observations if self.layout.channels_first else observations.permute(0, 3, 1, 2)
         network = self.forward_model
         # The same operations as AR4EModule.encode, so both give the same phi bit for bit.
-        no_action = network.arm.responses()[self.noop_code]
-        phi = network.predict(network.trunk(images), no_action.expand(len(images), -1, -1, -1))
+        no_action = network.action_projections()[self.noop_code]
+        phi = network.predict_projected(network.state_projection(network.trunk(images)), no_action)
         return F.normalize(phi, dim=1) if self.normalize_features else phi
 
 

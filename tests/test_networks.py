@@ -77,3 +77,27 @@ def test_arm_is_a_small_share_of_the_parameters():
     assert arm == (4 * 4 * 9 + 4) + (8 * 4 * 9 + 8) + (8 * 8 * 9 + 8)
     module_total = count_parameters(net) + count_parameters(inverse_model(256, 4))
     assert arm / module_total < 0.005  # the paper's "+0.5%"
+
+
+@pytest.mark.parametrize(("channels", "height", "width"), [(1, 42, 42), (2, 17, 23)])
+def test_split_conv3_computes_table_one_head_on_the_concatenation(channels, height, width):
+    th.manual_seed(0)
+    net = StateTransitionNetwork(channels, height, width, n_codes=4)
+    images = th.rand(6, channels, height, width)
+    codes = th.tensor([0, 1, 2, 3, 3, 1])
+
+    def table_one(network: StateTransitionNetwork) -> th.Tensor:
+        # Conv3 over the concatenated 40 channels, as Table I draws it.
+        return network.head(th.cat([network.trunk(images), network.arm(codes)], dim=1))
+
+    reference = StateTransitionNetwork(channels, height, width, n_codes=4)
+    reference.load_state_dict(net.state_dict())
+    split, expected = net(images, codes), table_one(reference)
+    th.testing.assert_close(split, expected)
+    th.testing.assert_close(net.predict(net.trunk(images), net.arm(codes)), expected)
+    # The same gradients reach every weight, Conv3's two halves included.
+    split.square().sum().backward()
+    expected.square().sum().backward()
+    for (name, param), reference_param in zip(net.named_parameters(), reference.parameters(), strict=True):
+        th.testing.assert_close(param.grad, reference_param.grad, msg=name)
+    assert net.action_projections().shape == (4, 40, *net.state_projection(net.trunk(images)).shape[2:])

@@ -131,14 +131,15 @@ class AR4EModule(CuriosityModule):
         return {name: getattr(self, name) for name in names}
 
     def encode(self, images: th.Tensor) -> Encoding:
-        """The trunk (Conv1-2) of each state and its feature phi(s) = f(s, no action) (eq. 4).
+        """Each state's share of the forward model (Conv1-2, then Conv3's state half) and its feature
+        phi(s) = f(s, no action) (eq. 4).
 
         :param images: network input, float (B, C, H, W)
-        :return: (trunk features (B, 32, h, w), phi (B, feature_dim))
+        :return: (state projection (B, 40, h3, w3), phi (B, feature_dim))
         """
-        trunk = self.forward_model.trunk(images)
-        no_action = self.arm_responses()[self.noop_code]
-        return trunk, self.unit_features(self.forward_model.predict(trunk, no_action.expand(len(images), -1, -1, -1)))
+        network = self.forward_model
+        state = network.state_projection(network.trunk(images))
+        return state, self.unit_features(network.predict_projected(state, self.action_projections()[self.noop_code]))
 
     def replace_forward_model(self, forward_model: StateTransitionNetwork) -> None:
         """Use another network as f from now on (e.g. a policy's, to share its weights; see
@@ -162,17 +163,18 @@ class AR4EModule(CuriosityModule):
         self.optimizer.load_state_dict(state)
         self.bump_weights_version()
 
-    def arm_responses(self) -> th.Tensor:
-        """The ARM's response to every action code; without gradients it is kept until the weights change,
-        since per-step rewards would otherwise convolve the same planes twice a step.
+    def action_projections(self) -> th.Tensor:
+        """Every action code's share of the forward model (the ARM, then Conv3's action half); without
+        gradients it is kept until the weights change, since per-step rewards would otherwise convolve the same
+        planes twice a step.
 
-        :return: shape (n_codes, 8, h, w)
+        :return: shape (n_codes, 40, h3, w3)
         """
         if th.is_grad_enabled():
-            return self.forward_model.arm.responses()
+            return self.forward_model.action_projections()
         if self._arm_cache is None or self._arm_cache[0] != self.weights_version:
             with th.inference_mode():
-                self._arm_cache = (self.weights_version, self.forward_model.arm.responses())
+                self._arm_cache = (self.weights_version, self.forward_model.action_projections())
         return self._arm_cache[1]
 
     def negative_actions(self, actions: th.Tensor) -> th.Tensor:
@@ -184,14 +186,14 @@ class AR4EModule(CuriosityModule):
         shift = th.randint(1, self.n_actions, actions.shape, device=actions.device, generator=self.generator)
         return (actions + shift) % self.n_actions
 
-    def predict(self, trunk: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """phi_bar = f(s, a) (eq. 2) from the trunk features of s; the ARM runs once per action code.
+    def predict(self, state: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """phi_bar = f(s, a) (eq. 2) from the state projection of s; the ARM runs once per action code.
 
-        :param trunk: Conv2 features of s, shape (B, 32, h, w)
+        :param state: :meth:`encode`'s state projection of s, shape (B, 40, h3, w3)
         :param actions: int64 codes, shape (B,)
         :return: shape (B, feature_dim)
         """
-        return self.unit_features(self.forward_model.predict(trunk, self.arm_responses()[actions]))
+        return self.unit_features(self.forward_model.predict_projected(state, self.action_projections()[actions]))
 
     def prediction_error(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> th.Tensor:
         prediction = self.reward_features(self.predict(encoded[0], actions))
@@ -200,23 +202,24 @@ class AR4EModule(CuriosityModule):
     def error_and_next_encoding(
         self, encoded: Encoding, actions: th.Tensor, next_images: th.Tensor
     ) -> tuple[th.Tensor, Encoding]:
-        # f(s_t, a_t) and phi(s_t+1) = f(s_t+1, no action) in one batched pass of the fused head.
+        # f(s_t, a_t) and phi(s_t+1) = f(s_t+1, no action) in one batched pass of the head.
         batch = len(actions)
-        next_trunk = self.forward_model.trunk(next_images)
+        network = self.forward_model
+        next_state = network.state_projection(network.trunk(next_images))
         codes = th.cat([actions, th.full_like(actions, self.noop_code)])
-        prediction, next_features = self.predict(th.cat([encoded[0], next_trunk]), codes).split(batch)
+        prediction, next_features = self.predict(th.cat([encoded[0], next_state]), codes).split(batch)
         error = self.reduce_features((self.reward_features(prediction) - self.reward_features(next_features)) ** 2)
-        return error, (next_trunk, next_features)
+        return error, (next_state, next_features)
 
     def compute_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
-        (trunk, features), next_features = encoded, next_encoded[1]
+        (state, features), next_features = encoded, next_encoded[1]
         batch = len(actions)
         if "L_F2" in self.forward_terms:
-            # f(s_t, a_t) and f(s_t, a~) in one batched pass of the fused head.
+            # f(s_t, a_t) and f(s_t, a~) in one batched pass of the head.
             codes = th.cat([actions, self.negative_actions(actions)])
-            prediction, negative_prediction = self.predict(trunk.repeat(2, 1, 1, 1), codes).split(batch)
+            prediction, negative_prediction = self.predict(state.repeat(2, 1, 1, 1), codes).split(batch)
         else:
-            prediction, negative_prediction = self.predict(trunk, actions), None
+            prediction, negative_prediction = self.predict(state, actions), None
         target = next_features.detach() if self.detach_target else next_features
         positive = self.reduce_features((prediction - target) ** 2)
         regression = positive.mean()

@@ -123,7 +123,7 @@ class CuriosityModule(nn.Module, ABC):
         """What the module computes once per state, shared by every transition the state is part of.
 
         :param images: network input, float (B, C, H, W) in [0, 1]
-        :return: a tuple of tensors with B rows each (AR4E: Conv2 trunk and phi; ICM: phi)
+        :return: a tuple of tensors with B rows each (AR4E: the state projection and phi; ICM: phi)
         """
 
     @abstractmethod
