@@ -43,7 +43,11 @@ class RecurrentA2C(OnPolicyAlgorithm):
     ``sil_updates > 0`` adds self-imitation (Oh et al., 2018; :mod:`~sb3_ar4e.recurrent_a2c.self_imitation`):
     after each A2C step, ``sil_updates`` more gradient steps replay past sequences whose Monte-Carlo return
     beat the value, so that a rare success is learned from more than once. Its buffer is not saved with the
-    model: a loaded or resumed model starts with an empty one.
+    model: a loaded or resumed model starts with an empty one. ``sil_reward="extrinsic"`` takes the returns of
+    the env's own reward (``info["extrinsic_reward"]``, which :class:`~sb3_ar4e.AR4ERewardWrapper` writes)
+    instead of the reward the policy trains on, so that the surprises of a curiosity reward are not imitated;
+    they are still compared with the policy's value, so give it an intrinsic reward that averages 0
+    (``center_reward=True``), or its mean return (about eta / (1 - gamma)) hides every success.
 
     :param policy: "CnnLstmPolicy", "MlpLstmPolicy" or a ``RecurrentActorCriticPolicy`` subclass
     :param env: the environment to learn from (if registered in Gym, can be str)
@@ -64,6 +68,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
     :param sil_value_coef: weight of the self-imitation value loss (SIL: 0.01)
     :param sil_alpha: priority exponent of the replay (SIL: 0.6)
     :param sil_beta: importance-weight exponent of the replay (SIL: 0.1)
+    :param sil_reward: ``"total"`` (default, the SIL paper's): returns of the reward the policy trains on;
+        ``"extrinsic"``: of ``info["extrinsic_reward"]`` where the infos have it (else the reward itself)
     :param use_sde: use generalised State Dependent Exploration (Box actions)
     :param sde_sample_freq: sample a new gSDE noise matrix every n steps (-1: once per rollout)
     :param rollout_buffer_class: a :class:`RecurrentSequenceRolloutBuffer` subclass (None: that class)
@@ -103,6 +109,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         sil_value_coef: float = 0.01,
         sil_alpha: float = 0.6,
         sil_beta: float = 0.1,
+        sil_reward: str = "total",
         use_sde: bool = False,
         sde_sample_freq: int = -1,
         rollout_buffer_class: type[RecurrentSequenceRolloutBuffer] | None = None,
@@ -147,6 +154,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self.batch_size = batch_size
         self.sil_updates, self.sil_batch_size, self.sil_buffer_size = sil_updates, sil_batch_size, sil_buffer_size
         self.sil_value_coef, self.sil_alpha, self.sil_beta = sil_value_coef, sil_alpha, sil_beta
+        self.sil_reward = sil_reward
+        self._sil_rewards: np.ndarray | None = None
         self.self_imitation: SelfImitationBuffer | None = None
         self._last_lstm_states: RNNStates | None = None
         if _init_setup_model:
@@ -156,7 +165,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         check_batch_size(self.batch_size, self.n_steps, self.n_envs)
         if self.sil_batch_size is None:
             self.sil_batch_size = 2 * self.n_steps * self.n_envs
-        check_self_imitation(self.sil_updates, self.sil_batch_size, self.sil_buffer_size, self.n_steps)
+        check_self_imitation(self.sil_updates, self.sil_batch_size, self.sil_buffer_size, self.n_steps, self.sil_reward)
         super()._setup_model()
         lstm = self.policy.lstm_actor
         state_shape = (lstm.num_layers, self.n_envs, lstm.hidden_size)
@@ -179,6 +188,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 beta=self.sil_beta,
                 seed=self.seed,
             )
+            if self.sil_reward == "extrinsic":
+                self._sil_rewards = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
 
     def collect_rollouts(
         self,
@@ -234,6 +245,10 @@ class RecurrentA2C(OnPolicyAlgorithm):
             if isinstance(self.action_space, spaces.Discrete):
                 actions = actions.reshape(-1, 1)
 
+            if self._sil_rewards is not None:  # before the truncation bootstrap adds a value to rewards
+                self._sil_rewards[n_steps - 1] = [
+                    info.get("extrinsic_reward", reward) for info, reward in zip(infos, rewards, strict=True)
+                ]
             self._bootstrap_truncations(rewards, dones, infos, lstm_states)
 
             rollout_buffer.add(
@@ -330,7 +345,11 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 totals[name] += value.item()
 
         if self.self_imitation is not None:
-            self.self_imitation.add_rollout(self.rollout_buffer, self._last_episode_starts)  # type: ignore[arg-type]
+            self.self_imitation.add_rollout(
+                self.rollout_buffer,
+                self._last_episode_starts,  # type: ignore[arg-type]
+                rewards=self._sil_rewards,
+            )
             for _ in range(self.sil_updates):
                 self._train_self_imitation()
 
@@ -386,4 +405,4 @@ class RecurrentA2C(OnPolicyAlgorithm):
 
     def _excluded_save_params(self) -> list[str]:
         # tensors, not pickled: a loaded model starts from zero LSTM states (_setup_model), as RecurrentPPO
-        return [*super()._excluded_save_params(), "_last_lstm_states", "self_imitation"]
+        return [*super()._excluded_save_params(), "_last_lstm_states", "self_imitation", "_sil_rewards"]

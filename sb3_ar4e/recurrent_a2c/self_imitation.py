@@ -116,21 +116,31 @@ class SelfImitationBuffer:
     def __len__(self) -> int:
         return self.size
 
-    def add_rollout(self, rollout_buffer: RecurrentSequenceRolloutBuffer, last_episode_starts: np.ndarray) -> None:
+    def add_rollout(
+        self,
+        rollout_buffer: RecurrentSequenceRolloutBuffer,
+        last_episode_starts: np.ndarray,
+        rewards: np.ndarray | None = None,
+    ) -> None:
         """Take a full rollout's sequences; store those whose episodes have all ended, with their returns.
 
-        :param rollout_buffer: the rollout just collected (its rewards are what the policy trains on)
+        :param rollout_buffer: the rollout just collected
         :param last_episode_starts: the envs' episode-start flags after the rollout's last step
+        :param rewards: the rewards the returns are of, shape (n_steps, n_envs); None: the rollout's own
+            (what the policy trains on)
         """
         assert rollout_buffer.initial_lstm_states is not None
         (pi_h, pi_c), (vf_h, vf_c) = rollout_buffer.initial_lstm_states
         states = th.stack([pi_h, pi_c, vf_h, vf_c]).cpu().numpy()  # (4, n_layers, n_envs, hidden)
+        rewards = rollout_buffer.rewards if rewards is None else rewards
+        if rewards.shape != (self.n_steps, self.n_envs):
+            raise ValueError(f"rewards must have shape {(self.n_steps, self.n_envs)}, got {rewards.shape}")
         for env in range(self.n_envs):
             self.pending[env].append(
                 {
                     "observations": rollout_buffer.observations[:, env].astype(self.observations.dtype),
                     "actions": rollout_buffer.actions[:, env].reshape(self.n_steps, -1),
-                    "rewards": rollout_buffer.rewards[:, env].copy(),
+                    "rewards": np.asarray(rewards[:, env], dtype=np.float32).copy(),
                     "episode_starts": rollout_buffer.episode_starts[:, env].copy(),
                     "values": rollout_buffer.values[:, env].copy(),
                     "lstm_states": states[:, :, env].copy(),

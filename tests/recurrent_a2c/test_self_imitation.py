@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch as th
+from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from sb3_ar4e import RecurrentA2C
 from sb3_ar4e.recurrent_a2c.self_imitation import (
@@ -76,6 +77,61 @@ def test_sequences_are_stored_once_their_episodes_end_with_their_returns_states_
             assert buffer.priorities[slot] == pytest.approx(max(advantage.max(), 0.0), rel=1e-5)
     np.testing.assert_array_equal(buffer.episode_starts[0], [1.0, 0.0, 0.0])
     np.testing.assert_array_equal(buffer.episode_starts[2], [0.0, 0.0, 1.0])
+
+
+class CuriosityBonus(VecEnvWrapper):
+    """Adds 0.5 to every reward and keeps the env's own in ``info["extrinsic_reward"]``, as AR4ERewardWrapper."""
+
+    def reset(self) -> np.ndarray:
+        return self.venv.reset()
+
+    def step_wait(self):
+        observations, rewards, dones, infos = self.venv.step_wait()
+        for info, reward in zip(infos, rewards, strict=True):
+            info["extrinsic_reward"] = float(reward)
+        return observations, rewards + 0.5, dones, infos
+
+
+@pytest.mark.parametrize("sil_reward", ["total", "extrinsic"])
+def test_extrinsic_self_imitation_takes_the_returns_of_the_envs_own_reward(make_vec_env, sil_reward) -> None:
+    env = CuriosityBonus(make_vec_env(lambda: EpisodeClockEnv(episode_length=5), n_envs=2))
+    model = RecurrentA2C(
+        "MlpLstmPolicy",
+        env,
+        n_steps=3,
+        gamma=GAMMA,
+        sil_updates=1,
+        sil_batch_size=3,
+        sil_reward=sil_reward,
+        policy_kwargs=dict(lstm_hidden_size=4),
+        seed=0,
+    )
+    buffer = model.self_imitation
+    assert buffer is not None
+    for _ in range(2):  # steps 0-5: the first rollout's episode (steps 0-4) has ended
+        collect_rollout(model)
+        if sil_reward == "total":
+            assert model._sil_rewards is None
+        else:
+            np.testing.assert_array_equal(model.rollout_buffer.rewards - model._sil_rewards, 0.5)
+        buffer.add_rollout(model.rollout_buffer, model._last_episode_starts, rewards=model._sil_rewards)
+    rewards = np.array([0.0, 0.0, 0.0, 0.0, 1.0]) + (0.5 if sil_reward == "total" else 0.0)
+    expected = discounted_returns(rewards, np.array([False] * 4 + [True]), GAMMA)
+    assert len(buffer) == 2  # each env's first sequence
+    np.testing.assert_allclose(buffer.returns[:2], [expected[:3]] * 2, rtol=1e-6)
+
+
+def test_extrinsic_self_imitation_falls_back_to_the_reward_where_infos_lack_it(make_vec_env) -> None:
+    returns = []
+    for sil_reward in ("total", "extrinsic"):
+        model = clock_model(make_vec_env, sil_reward=sil_reward)
+        for _ in range(4):
+            model.learn(model.n_steps * model.n_envs, reset_num_timesteps=False)
+        assert model.self_imitation is not None and len(model.self_imitation) > 0
+        returns.append(model.self_imitation.returns[: len(model.self_imitation)].copy())
+    np.testing.assert_array_equal(returns[0], returns[1])
+    with pytest.raises(ValueError, match=r"sil_reward must be one of \('total', 'extrinsic'\), got 'env'"):
+        clock_model(make_vec_env, sil_reward="env")
 
 
 def test_replay_draws_by_priority_with_the_stored_states_and_weights_at_most_one(make_vec_env) -> None:
