@@ -189,9 +189,23 @@ class SharedLstmActorCriticPolicy(RecurrentActorCriticPolicy):
         :param episode_starts: 1.0 where an episode starts, same order
         :return: values, log-probabilities and entropies (None where there is no closed form)
         """
+        values, log_prob, entropy, _ = self.evaluate_sequences(obs, actions, lstm_states, episode_starts)
+        return values, log_prob, entropy
+
+    def evaluate_sequences(
+        self, obs: th.Tensor, actions: th.Tensor, lstm_states: RNNStates, episode_starts: th.Tensor
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor | None, th.Tensor]:
+        """:meth:`evaluate_actions` plus the critic's latent, for further value heads on it (one LSTM pass).
+
+        :param obs: observations in sequence-major order, shape (n_seq * seq_len, ...)
+        :param actions: the actions taken, same order
+        :param lstm_states: LSTM states at the start of the sequences (``pi`` is used)
+        :param episode_starts: 1.0 where an episode starts, same order
+        :return: values, log-probabilities, entropies (None where there is no closed form), critic latent
+        """
         latent_pi, latent_vf, _ = self._latents(obs, lstm_states.pi, episode_starts)
         distribution = self._get_action_dist_from_latent(latent_pi)
-        return self.value_net(latent_vf), distribution.log_prob(actions), distribution.entropy()
+        return self.value_net(latent_vf), distribution.log_prob(actions), distribution.entropy(), latent_vf
 
     def predict_values(
         self, obs: th.Tensor, lstm_states: tuple[th.Tensor, th.Tensor], episode_starts: th.Tensor

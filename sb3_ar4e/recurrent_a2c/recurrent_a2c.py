@@ -18,6 +18,12 @@ from stable_baselines3.common.vec_env import VecEnv
 from torch.nn import functional as F
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
+from sb3_ar4e.recurrent_a2c.extrinsic_value import (
+    add_extrinsic_value_head,
+    env_major,
+    extrinsic_value_head,
+    n_step_returns,
+)
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
 from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationBuffer, self_imitation_step
 from sb3_ar4e.recurrent_a2c.validation import check_arguments, check_batch_size, check_self_imitation, check_spaces
@@ -45,9 +51,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
     beat the value, so that a rare success is learned from more than once. Its buffer is not saved with the
     model: a loaded or resumed model starts with an empty one. ``sil_reward="extrinsic"`` takes the returns of
     the env's own reward (``info["extrinsic_reward"]``, which :class:`~sb3_ar4e.AR4ERewardWrapper` writes)
-    instead of the reward the policy trains on, so that the surprises of a curiosity reward are not imitated;
-    they are still compared with the policy's value, so give it an intrinsic reward that averages 0
-    (``center_reward=True``), or its mean return (about eta / (1 - gamma)) hides every success.
+    instead of the reward the policy trains on, so that the surprises of a curiosity reward are not imitated,
+    and compares them with a value head of r_e alone on the critic's latent
+    (:mod:`~sb3_ar4e.recurrent_a2c.extrinsic_value`), trained with the policy on n-step returns of r_e.
 
     :param policy: "CnnLstmPolicy", "MlpLstmPolicy" or a ``RecurrentActorCriticPolicy`` subclass
     :param env: the environment to learn from (if registered in Gym, can be str)
@@ -69,7 +75,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
     :param sil_alpha: priority exponent of the replay (SIL: 0.6)
     :param sil_beta: importance-weight exponent of the replay (SIL: 0.1)
     :param sil_reward: ``"total"`` (default, the SIL paper's): returns of the reward the policy trains on;
-        ``"extrinsic"``: of ``info["extrinsic_reward"]`` where the infos have it (else the reward itself)
+        ``"extrinsic"``: of ``info["extrinsic_reward"]`` where the infos have it (else the reward itself),
+        compared with a value head of that reward alone
     :param use_sde: use generalised State Dependent Exploration (Box actions)
     :param sde_sample_freq: sample a new gSDE noise matrix every n steps (-1: once per rollout)
     :param rollout_buffer_class: a :class:`RecurrentSequenceRolloutBuffer` subclass (None: that class)
@@ -190,6 +197,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
             )
             if self.sil_reward == "extrinsic":
                 self._sil_rewards = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
+                add_extrinsic_value_head(self.policy, self.lr_schedule(1))
 
     def collect_rollouts(
         self,
@@ -313,15 +321,31 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self._update_learning_rate(self.policy.optimizer)
 
         totals = {"policy_loss": 0.0, "value_loss": 0.0, "entropy_loss": 0.0, "loss": 0.0, "grad_norm": 0.0}
+        head = extrinsic_value_head(self.policy)
+        if head is not None:
+            totals["extrinsic_value_loss"] = 0.0
+            extrinsic_targets, extrinsic_values = self._extrinsic_targets(head), []
         n_batches = 0
         for rollout_data in self.rollout_buffer.get(self.batch_size):
             actions = rollout_data.actions
             if isinstance(self.action_space, spaces.Discrete):
                 actions = actions.long().flatten()
 
-            values, log_prob, entropy = self.policy.evaluate_actions(
-                rollout_data.observations, actions, rollout_data.lstm_states, rollout_data.episode_starts
-            )
+            extrinsic_value_loss = th.zeros((), device=self.device)
+            if head is None:
+                values, log_prob, entropy = self.policy.evaluate_actions(
+                    rollout_data.observations, actions, rollout_data.lstm_states, rollout_data.episode_starts
+                )
+            else:
+                values, log_prob, entropy, latent_vf = self.policy.evaluate_sequences(  # type: ignore[operator]
+                    rollout_data.observations, actions, rollout_data.lstm_states, rollout_data.episode_starts
+                )
+                # batches are whole env sequences in env order, as the targets
+                batch_values = head(latent_vf).flatten()
+                done = sum(len(v) for v in extrinsic_values)
+                target = extrinsic_targets[done : done + len(batch_values)]
+                extrinsic_value_loss = F.mse_loss(target, batch_values)
+                extrinsic_values.append(batch_values.detach())
             values = values.flatten()
 
             advantages = rollout_data.advantages
@@ -333,7 +357,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
             value_loss = F.mse_loss(rollout_data.returns, values)
             # without a closed-form entropy, -log_prob estimates it
             entropy_loss = -th.mean(-log_prob) if entropy is None else -th.mean(entropy)
-            loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+            loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * (value_loss + extrinsic_value_loss)
 
             self.policy.optimizer.zero_grad()
             loss.backward()
@@ -341,7 +365,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.policy.optimizer.step()
             self._n_updates += 1
             n_batches += 1
-            for name, value in zip(totals, (policy_loss, value_loss, entropy_loss, loss, grad_norm), strict=True):
+            parts = (policy_loss, value_loss, entropy_loss, loss, grad_norm, extrinsic_value_loss)
+            for name, value in zip(totals, parts, strict=False):  # totals has no extrinsic entry without a head
                 totals[name] += value.item()
 
         if self.self_imitation is not None:
@@ -349,6 +374,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 self.rollout_buffer,
                 self._last_episode_starts,  # type: ignore[arg-type]
                 rewards=self._sil_rewards,
+                values=None if head is None else th.cat(extrinsic_values).reshape(self.n_envs, -1).T.cpu().numpy(),
             )
             for _ in range(self.sil_updates):
                 self._train_self_imitation()
@@ -362,6 +388,29 @@ class RecurrentA2C(OnPolicyAlgorithm):
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
 
+    def _extrinsic_targets(self, head: th.nn.Module) -> th.Tensor:
+        """n-step returns of the rollout's extrinsic rewards, bootstrapped with the extrinsic value head at the
+        observation after it, in the order of the rollout's batches.
+
+        :param head: the policy's extrinsic value head
+        """
+        assert self._sil_rewards is not None and self._last_lstm_states is not None
+        with th.no_grad():
+            _, latent_vf, _ = self.policy._latents(  # type: ignore[operator]
+                obs_as_tensor(self._last_obs, self.device),  # type: ignore[arg-type]
+                self._last_lstm_states.pi,
+                th.tensor(self._last_episode_starts, dtype=th.float32, device=self.device),
+            )
+            last_values = head(latent_vf).flatten().cpu().numpy()
+        returns = n_step_returns(
+            self._sil_rewards,
+            self.rollout_buffer.episode_starts,
+            self._last_episode_starts,  # type: ignore[arg-type]
+            last_values,
+            self.gamma,
+        )
+        return env_major(returns).to(self.device)
+
     def _train_self_imitation(self) -> None:
         """One self-imitation step on sequences drawn by priority; none until a stored step beat its value."""
         assert self.self_imitation is not None
@@ -371,6 +420,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.sil_batch_size // self.n_steps,  # type: ignore[operator]
             self.sil_value_coef,
             self.max_grad_norm,
+            value_head=extrinsic_value_head(self.policy),
         )
         for name, value in (logged or {}).items():
             self.logger.record(f"train/{name}", value)

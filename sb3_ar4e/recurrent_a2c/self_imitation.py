@@ -121,6 +121,7 @@ class SelfImitationBuffer:
         rollout_buffer: RecurrentSequenceRolloutBuffer,
         last_episode_starts: np.ndarray,
         rewards: np.ndarray | None = None,
+        values: np.ndarray | None = None,
     ) -> None:
         """Take a full rollout's sequences; store those whose episodes have all ended, with their returns.
 
@@ -128,13 +129,17 @@ class SelfImitationBuffer:
         :param last_episode_starts: the envs' episode-start flags after the rollout's last step
         :param rewards: the rewards the returns are of, shape (n_steps, n_envs); None: the rollout's own
             (what the policy trains on)
+        :param values: the values the returns are compared with for the priorities, shape (n_steps, n_envs);
+            None: the rollout's own
         """
         assert rollout_buffer.initial_lstm_states is not None
         (pi_h, pi_c), (vf_h, vf_c) = rollout_buffer.initial_lstm_states
         states = th.stack([pi_h, pi_c, vf_h, vf_c]).cpu().numpy()  # (4, n_layers, n_envs, hidden)
         rewards = rollout_buffer.rewards if rewards is None else rewards
-        if rewards.shape != (self.n_steps, self.n_envs):
-            raise ValueError(f"rewards must have shape {(self.n_steps, self.n_envs)}, got {rewards.shape}")
+        values = rollout_buffer.values if values is None else values
+        for name, array in (("rewards", rewards), ("values", values)):
+            if array.shape != (self.n_steps, self.n_envs):
+                raise ValueError(f"{name} must have shape {(self.n_steps, self.n_envs)}, got {array.shape}")
         for env in range(self.n_envs):
             self.pending[env].append(
                 {
@@ -142,7 +147,7 @@ class SelfImitationBuffer:
                     "actions": rollout_buffer.actions[:, env].reshape(self.n_steps, -1),
                     "rewards": np.asarray(rewards[:, env], dtype=np.float32).copy(),
                     "episode_starts": rollout_buffer.episode_starts[:, env].copy(),
-                    "values": rollout_buffer.values[:, env].copy(),
+                    "values": np.asarray(values[:, env], dtype=np.float32).copy(),
                     "lstm_states": states[:, :, env].copy(),
                 }
             )
@@ -237,6 +242,7 @@ def self_imitation_step(
     n_sequences: int,
     value_coef: float,
     max_grad_norm: float,
+    value_head: th.nn.Module | None = None,
 ) -> dict[str, float] | None:
     """One gradient step of the policy's optimizer on ``n_sequences`` replayed sequences, then their new
     priorities; nothing while no stored step beat its value.
@@ -246,6 +252,8 @@ def self_imitation_step(
     :param n_sequences: sequences per step
     :param value_coef: weight of the value loss (SIL: 0.01)
     :param max_grad_norm: the gradient norm is clipped to this value
+    :param value_head: the value the returns are compared with, on the critic's latent (the extrinsic value
+        head of :mod:`~sb3_ar4e.recurrent_a2c.extrinsic_value`); None: the policy's own value
     :return: the losses, the share of replayed steps that still beat their value, and the buffer's size
     """
     samples = buffer.sample(n_sequences, policy.device)
@@ -254,9 +262,15 @@ def self_imitation_step(
     actions = samples.actions
     if isinstance(policy.action_space, spaces.Discrete):
         actions = actions.long().flatten()
-    values, log_prob, _ = policy.evaluate_actions(
-        samples.observations, actions, samples.lstm_states, samples.episode_starts
-    )
+    if value_head is None:
+        values, log_prob, _ = policy.evaluate_actions(
+            samples.observations, actions, samples.lstm_states, samples.episode_starts
+        )
+    else:
+        _, log_prob, _, latent_vf = policy.evaluate_sequences(  # type: ignore[operator]
+            samples.observations, actions, samples.lstm_states, samples.episode_starts
+        )
+        values = value_head(latent_vf)
     policy_loss, value_loss, advantages = self_imitation_loss(values.flatten(), log_prob, samples)
     loss = policy_loss + value_coef * value_loss
 

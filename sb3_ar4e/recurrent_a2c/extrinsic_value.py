@@ -1,0 +1,82 @@
+"""A value head of the extrinsic reward alone, for self-imitation of the env's own returns.
+
+With curiosity the policy's critic estimates the return of r_e + r_i. Self-imitation of the extrinsic return
+(``RecurrentA2C(sil_reward="extrinsic")``) must compare that return with a value of r_e alone: against the
+critic's, the intrinsic part of the value decides which failing steps look better than expected. This head
+sits on the critic's latent (the LSTM output), is trained with the policy on n-step returns of r_e, and is
+saved with it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch as th
+from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+from torch import nn
+
+#: Name of the head inside the policy, so that its weights are saved and trained with it.
+HEAD_NAME = "extrinsic_value_net"
+
+
+def add_extrinsic_value_head(policy: RecurrentActorCriticPolicy, learning_rate: float) -> nn.Linear:
+    """Give ``policy`` a linear value head of the extrinsic return on its critic latent, and rebuild its
+    optimizer (same class and arguments) over all its parameters, the head's included.
+
+    :param policy: a policy with ``evaluate_sequences``, as
+        :class:`~sb3_ar4e.recurrent_a2c.policies.SharedLstmActorCriticPolicy`
+    :param learning_rate: the optimizer's learning rate (the schedule's value at the start)
+    :return: the head
+    """
+    if not hasattr(policy, "evaluate_sequences"):
+        raise ValueError(
+            "sil_reward='extrinsic' needs a value head of r_e on the critic's latent: use RecurrentA2C's own "
+            f"'CnnLstmPolicy' or 'MlpLstmPolicy' (or a subclass), not {type(policy).__name__}"
+        )
+    head = nn.Linear(policy.mlp_extractor.latent_dim_vf, 1).to(policy.device)
+    nn.init.orthogonal_(head.weight, gain=1.0)  # as SB3 initialises the critic's head
+    nn.init.zeros_(head.bias)
+    policy.add_module(HEAD_NAME, head)
+    policy.optimizer = policy.optimizer_class(policy.parameters(), lr=learning_rate, **policy.optimizer_kwargs)
+    return head
+
+
+def extrinsic_value_head(policy: RecurrentActorCriticPolicy) -> nn.Module | None:
+    """:return: the policy's extrinsic value head, or None if it has none
+
+    :param policy: the policy
+    """
+    return getattr(policy, HEAD_NAME, None)
+
+
+def n_step_returns(
+    rewards: np.ndarray,
+    episode_starts: np.ndarray,
+    last_episode_starts: np.ndarray,
+    last_values: np.ndarray,
+    gamma: float,
+) -> np.ndarray:
+    """n-step returns of a rollout, bootstrapped with the value of the state after it and cut at episode ends
+    (gae_lambda = 1, as A3C).
+
+    :param rewards: shape (n_steps, n_envs)
+    :param episode_starts: 1.0 where a step's observation is the first of an episode, shape (n_steps, n_envs)
+    :param last_episode_starts: the same for the observation after the rollout, shape (n_envs,)
+    :param last_values: values of the observation after the rollout, shape (n_envs,)
+    :param gamma: discount factor
+    :return: shape (n_steps, n_envs)
+    """
+    returns = np.empty_like(rewards, dtype=np.float32)
+    running = np.asarray(last_values, dtype=np.float32)
+    for step in reversed(range(len(rewards))):
+        next_starts = last_episode_starts if step == len(rewards) - 1 else episode_starts[step + 1]
+        running = rewards[step] + gamma * (1.0 - np.asarray(next_starts, dtype=np.float32)) * running
+        returns[step] = running
+    return returns
+
+
+def env_major(array: np.ndarray) -> th.Tensor:
+    """(n_steps, n_envs) to the rollout batches' order, env-major (index ``env * n_steps + step``).
+
+    :param array: shape (n_steps, n_envs)
+    """
+    return th.as_tensor(np.ascontiguousarray(array.T).reshape(-1))

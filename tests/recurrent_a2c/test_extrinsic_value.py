@@ -1,0 +1,83 @@
+"""The extrinsic value head of self-imitation: n-step returns by hand, the head learns the return of r_e
+alone while the critic learns r_e + r_i, it is trained and saved with the policy, and only exists when asked."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_ar4e import RecurrentA2C
+from sb3_ar4e.recurrent_a2c.extrinsic_value import extrinsic_value_head, n_step_returns
+
+from .recurrent_a2c_helpers import CueMemoryEnv, EpisodeClockEnv
+from .test_self_imitation import CuriosityBonus
+
+
+def test_n_step_returns_bootstrap_after_the_rollout_and_stop_at_episode_ends() -> None:
+    rewards = np.array([[1.0, 0.0], [0.0, 0.0], [2.0, 1.0]])
+    episode_starts = np.array([[1.0, 1.0], [0.0, 1.0], [1.0, 0.0]])  # env 0: a new episode at step 2
+    returns = n_step_returns(rewards, episode_starts, np.array([0.0, 1.0]), np.array([10.0, 10.0]), 0.5)
+    np.testing.assert_allclose(returns[:, 0], [1.0, 0.0, 2.0 + 0.5 * 10.0])
+    # env 1: its episode from step 1 ends after the rollout, so no bootstrap
+    np.testing.assert_allclose(returns[:, 1], [0.0, 0.5, 1.0])
+
+
+def one_step_model(make_vec_env, **kwargs) -> RecurrentA2C:
+    """One-step episodes with r_e = 1 and a bonus of 0.5 on top, as a curiosity wrapper gives."""
+    env = CuriosityBonus(make_vec_env(lambda: EpisodeClockEnv(episode_length=1), n_envs=2))
+    return RecurrentA2C(
+        "MlpLstmPolicy",
+        env,
+        n_steps=3,
+        learning_rate=1e-2,
+        sil_updates=1,
+        sil_batch_size=3,
+        policy_kwargs=dict(lstm_hidden_size=8),
+        seed=0,
+        **kwargs,
+    )
+
+
+def values_at_start(model: RecurrentA2C) -> tuple[float, float]:
+    policy, head = model.policy, extrinsic_value_head(model.policy)
+    assert head is not None
+    obs = th.ones(1, 2)
+    states = (th.zeros(1, 1, 8), th.zeros(1, 1, 8))
+    with th.no_grad():
+        _, latent_vf, _ = policy._latents(obs, states, th.ones(1))
+        return float(policy.value_net(latent_vf)), float(head(latent_vf))
+
+
+def test_the_head_learns_the_extrinsic_return_where_the_critic_learns_the_total(make_vec_env) -> None:
+    model = one_step_model(make_vec_env, sil_reward="extrinsic")
+    head = extrinsic_value_head(model.policy)
+    assert head is not None
+    in_optimizer = {id(p) for group in model.policy.optimizer.param_groups for p in group["params"]}
+    assert all(id(p) in in_optimizer for p in head.parameters())
+    model.learn(3 * 2 * 300)
+    total, extrinsic = values_at_start(model)
+    assert total == pytest.approx(1.5, abs=0.1)
+    assert extrinsic == pytest.approx(1.0, abs=0.1)
+    # the priorities compare the returns with the head, so nothing beats a value that is already right
+    assert model.self_imitation is not None
+    assert model.self_imitation.priorities[: len(model.self_imitation)].max() < 0.2
+
+
+def test_the_head_is_saved_and_loaded_with_the_policy(make_vec_env, tmp_path) -> None:
+    model = one_step_model(make_vec_env, sil_reward="extrinsic")
+    model.learn(3 * 2 * 5)
+    model.save(tmp_path / "model")
+    loaded = RecurrentA2C.load(tmp_path / "model", env=model.get_env())
+    assert loaded.sil_reward == "extrinsic"
+    saved, restored = extrinsic_value_head(model.policy), extrinsic_value_head(loaded.policy)
+    assert saved is not None and restored is not None
+    for a, b in zip(saved.parameters(), restored.parameters(), strict=True):
+        th.testing.assert_close(a, b)
+    loaded.learn(3 * 2 * 2, reset_num_timesteps=False)  # its optimizer state fits the head too
+
+
+@pytest.mark.parametrize("kwargs", [dict(sil_updates=1), dict(sil_reward="extrinsic")])
+def test_no_head_without_extrinsic_self_imitation(make_vec_env, kwargs) -> None:
+    model = RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), n_steps=4, **kwargs)
+    assert extrinsic_value_head(model.policy) is None
