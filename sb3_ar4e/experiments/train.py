@@ -15,6 +15,7 @@ import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.save_util import load_from_zip_file
 
 from sb3_ar4e.callback import AR4ECallback
 from sb3_ar4e.curiosity import CuriosityModule
@@ -37,6 +38,7 @@ from sb3_ar4e.experiments.progress import make_progress_callback
 from sb3_ar4e.experiments.reporting import ReportCallback, ReportFn
 from sb3_ar4e.experiments.run_dir import RunPaths, check_writable, read_run_config, write_run_config
 from sb3_ar4e.experiments.summary import SUMMARY_FILE, write_summary
+from sb3_ar4e.recurrent_a2c.extrinsic_value import with_new_extrinsic_value_head
 from sb3_ar4e.shared_features import share_forward_model
 
 
@@ -73,7 +75,9 @@ def initialise_from(model: BaseAlgorithm, module: CuriosityModule | None, config
     source_config = TrainConfig.from_saved(source_values)
     if source_config.algo != config.algo:
         raise ValueError(f"init_from {config.init_from} trained a {source_config.algo} policy, not {config.algo}")
-    model.set_parameters(str(source / MODEL_FILE), exact_match=True, device=model.device)
+    _, params, _ = load_from_zip_file(str(source / MODEL_FILE), device=model.device, load_data=False)
+    params = with_new_extrinsic_value_head(params, model.policy)  # a run that adds self-imitation's r_e head
+    model.set_parameters(params, exact_match=True, device=model.device)
     if module is not None and (source / MODULE_FILE).is_file():
         if source_config.method != config.method:
             raise ValueError(

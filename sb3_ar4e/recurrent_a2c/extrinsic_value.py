@@ -9,6 +9,9 @@ saved with it.
 
 from __future__ import annotations
 
+import copy
+from typing import Any
+
 import numpy as np
 import torch as th
 from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
@@ -80,3 +83,27 @@ def env_major(array: np.ndarray) -> th.Tensor:
     :param array: shape (n_steps, n_envs)
     """
     return th.as_tensor(np.ascontiguousarray(array.T).reshape(-1))
+
+
+def with_new_extrinsic_value_head(params: dict[str, Any], policy: th.nn.Module) -> dict[str, Any]:
+    """Saved parameters of a policy without the extrinsic value head, made loadable into ``policy``, which has
+    one: the head keeps its new weights and starts with an empty optimizer state, every other weight and its
+    optimizer state are the saved ones (fine-tuning a run trained without it).
+
+    :param params: ``{"policy": state dict, "policy.optimizer": state dict}`` as SB3 saves them
+    :param policy: the policy to load them into (unchanged parameters if it has no extrinsic value head)
+    :return: the parameters for ``model.set_parameters(..., exact_match=True)``
+    """
+    head = extrinsic_value_head(policy)
+    if head is None or any(key.startswith(f"{HEAD_NAME}.") for key in params["policy"]):
+        return params
+    head_state = {key: value for key, value in policy.state_dict().items() if key.startswith(f"{HEAD_NAME}.")}
+    optimizer = copy.deepcopy(params["policy.optimizer"])
+    n_saved = sum(len(group["params"]) for group in optimizer["param_groups"])
+    n_head = len(list(head.parameters()))
+    # the head was added last, so its parameters come last in the optimizer's order
+    optimizer["param_groups"][-1]["params"] = [
+        *optimizer["param_groups"][-1]["params"],
+        *range(n_saved, n_saved + n_head),
+    ]
+    return {**params, "policy": {**params["policy"], **head_state}, "policy.optimizer": optimizer}

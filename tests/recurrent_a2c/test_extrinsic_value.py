@@ -6,9 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch as th
+from stable_baselines3.common.save_util import load_from_zip_file
 
 from sb3_ar4e import RecurrentA2C
-from sb3_ar4e.recurrent_a2c.extrinsic_value import extrinsic_value_head, n_step_returns
+from sb3_ar4e.recurrent_a2c.extrinsic_value import (
+    extrinsic_value_head,
+    n_step_returns,
+    with_new_extrinsic_value_head,
+)
 
 from .recurrent_a2c_helpers import CueMemoryEnv, EpisodeClockEnv
 from .test_self_imitation import CuriosityBonus
@@ -81,3 +86,26 @@ def test_the_head_is_saved_and_loaded_with_the_policy(make_vec_env, tmp_path) ->
 def test_no_head_without_extrinsic_self_imitation(make_vec_env, kwargs) -> None:
     model = RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), n_steps=4, **kwargs)
     assert extrinsic_value_head(model.policy) is None
+
+
+def test_a_policy_saved_without_the_head_loads_into_one_with_a_new_head(make_vec_env, tmp_path) -> None:
+    plain = one_step_model(make_vec_env)
+    plain.learn(3 * 2 * 5)
+    plain.save(tmp_path / "plain")
+    model = one_step_model(make_vec_env, sil_reward="extrinsic")
+    head = extrinsic_value_head(model.policy)
+    assert head is not None
+    new_head = [p.detach().clone() for p in head.parameters()]
+    _, params, _ = load_from_zip_file(tmp_path / "plain.zip", load_data=False)
+    with pytest.raises(RuntimeError, match="extrinsic_value_net"):
+        model.set_parameters(params, exact_match=True)
+    model.set_parameters(with_new_extrinsic_value_head(params, model.policy), exact_match=True)
+    for name, tensor in plain.policy.state_dict().items():
+        th.testing.assert_close(model.policy.state_dict()[name], tensor)
+    for before, after in zip(new_head, head.parameters(), strict=True):
+        th.testing.assert_close(before, after)
+    saved_moments = plain.policy.optimizer.state_dict()["state"]
+    loaded_moments = model.policy.optimizer.state_dict()["state"]
+    assert set(loaded_moments) == set(saved_moments)  # the head's Adam state starts empty
+    model.learn(3 * 2 * 2)
+    assert set(model.policy.optimizer.state_dict()["state"]) == set(range(len(list(model.policy.parameters()))))
