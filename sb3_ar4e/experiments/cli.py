@@ -157,7 +157,8 @@ def run_train(args: argparse.Namespace) -> int:
     else:
         config = TrainConfig.from_dict(overrides).resolved()
         run_dir = Path(config.logdir) / args.name if args.name else default_run_dir(config)
-    action = f"Resuming {run_dir}" if args.resume else f"Training {config.label()} on {config.setting} into {run_dir}"
+    where = config.setting if config.task == "mywayhome" else config.task  # the maze has no reward setting
+    action = f"Resuming {run_dir}" if args.resume else f"Training {config.label()} on {where} into {run_dir}"
     print(f"{action} ({config.total_timesteps:,} steps, {config.n_envs} envs, seed {config.seed})", flush=True)
     try:
         with sigterm_as_interrupt():

@@ -56,7 +56,7 @@ def test_train_evaluate_plot(capsys, tmp_path):
     train_args += ["--logdir", str(tmp_path), "--device", "cpu", "--progress", "lines"]
     status, out, _ = run_cli(capsys, *train_args, "--set", 'env_kwargs={"episode_timeout": 80}')
     run_dir = tmp_path / "icm-sparse-s0"
-    assert status == 0 and f"Run directory: {run_dir}" in out
+    assert status == 0 and f"Run directory: {run_dir}" in out and f") on sparse into {run_dir}" in out
     assert "step 80/80 (100%)" in out and "steps/s" in out and "success 0% (last 2 ep)" in out
     assert len(read_episodes(run_dir / "episodes.csv")["step"]) == 4  # 40 steps per env, 20-step episodes
 
@@ -68,6 +68,13 @@ def test_train_evaluate_plot(capsys, tmp_path):
     status, out, _ = run_cli(capsys, "plot", str(run_dir), "--out", str(tmp_path / "plots"))
     assert status == 0
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["curves.png", "map-icm-sparse-s0.png"]
+
+
+def test_train_names_the_maze_not_a_reward_setting(capsys, tmp_path):
+    args = ["train", "--task", "maze", "--method", "none", "--timesteps", "40", "--n-envs", "2"]
+    args += ["--logdir", str(tmp_path), "--device", "cpu", "--progress", "lines"]
+    status, out, _ = run_cli(capsys, *args, "--set", 'env_kwargs={"size": "small", "episode_timeout": 80}')
+    assert status == 0 and f"on maze into {tmp_path / 'none-maze-s0'}" in out and "on dense" not in out
 
 
 def test_preset_paper_sets_the_papers_values_under_the_options_given(tmp_path):
