@@ -239,3 +239,14 @@ def test_learn_runs_self_imitation_and_a_loaded_model_keeps_settings_not_the_buf
 def test_without_self_imitation_there_is_no_buffer(make_vec_env) -> None:
     model = RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), n_steps=5)
     assert model.sil_updates == 0 and model.self_imitation is None
+
+
+def test_rewards_or_values_of_another_shape_are_refused(make_vec_env) -> None:
+    model = clock_model(make_vec_env)
+    assert model.self_imitation is not None
+    collect_rollout(model)
+    with pytest.raises(ValueError, match=r"rewards must have shape \(3, 2\), got \(2, 3\)"):
+        model.self_imitation.add_rollout(model.rollout_buffer, model._last_episode_starts, rewards=np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"values must have shape \(3, 2\), got \(3,\)"):
+        model.self_imitation.add_rollout(model.rollout_buffer, model._last_episode_starts, values=np.zeros(3))
+    assert len(model.self_imitation) == 0 and model.self_imitation.pending == [[], []]  # nothing half-added
