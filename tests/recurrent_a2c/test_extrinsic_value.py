@@ -109,3 +109,12 @@ def test_a_policy_saved_without_the_head_loads_into_one_with_a_new_head(make_vec
     assert set(loaded_moments) == set(saved_moments)  # the head's Adam state starts empty
     model.learn(3 * 2 * 2)
     assert set(model.policy.optimizer.state_dict()["state"]) == set(range(len(list(model.policy.parameters()))))
+
+
+def test_a_policy_without_the_critic_latent_is_refused(make_vec_env) -> None:
+    from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+
+    with pytest.raises(ValueError, match=r"sil_reward='extrinsic' needs .*not RecurrentActorCriticPolicy"):
+        RecurrentA2C(
+            RecurrentActorCriticPolicy, make_vec_env(CueMemoryEnv), n_steps=4, sil_updates=1, sil_reward="extrinsic"
+        )
