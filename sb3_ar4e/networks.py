@@ -164,6 +164,14 @@ class StateTransitionNetwork(nn.Module):
         """
         return self._conv3(trunk_features, slice(None, UNIVERSE_FILTERS), self.head[0][0].bias)
 
+    def encode_state(self, images: th.Tensor) -> th.Tensor:
+        """:meth:`state_projection` of images: Conv1, Conv2, then Conv3's state half.
+
+        :param images: float images, channel-first, in [0, 1]
+        :return: shape (batch, 40, h3, w3)
+        """
+        return self.state_projection(self.trunk(images))
+
     def action_projection(self, arm_responses: th.Tensor) -> th.Tensor:
         """Conv3's response to the ARM's channels, before its ELU.
 
@@ -203,7 +211,7 @@ class StateTransitionNetwork(nn.Module):
         :param codes: int64 action codes, shape (batch,)
         :return: f(s, a), shape (batch, feature_dim)
         """
-        return self.predict_projected(self.state_projection(self.trunk(images)), self.action_projections()[codes])
+        return self.predict_projected(self.encode_state(images), self.action_projections()[codes])
 
 
 def inverse_model(

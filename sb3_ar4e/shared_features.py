@@ -87,7 +87,7 @@ class AR4EFeaturesExtractor(BaseFeaturesExtractor):
         network = self.forward_model
         # The same operations as AR4EModule.encode, so both give the same phi bit for bit.
         no_action = network.action_projections()[self.noop_code]
-        phi = network.predict_projected(network.state_projection(network.trunk(images)), no_action)
+        phi = network.predict_projected(network.encode_state(images), no_action)
         return F.normalize(phi, dim=1) if self.normalize_features else phi
 
 

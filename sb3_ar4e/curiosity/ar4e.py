@@ -120,7 +120,7 @@ class AR4EModule(CuriosityModule):
         layout = self.layout
         self.forward_model = StateTransitionNetwork(layout.channels, layout.height, layout.width, n_codes, feature_dim)
         self.inverse_model = inverse_model(feature_dim, self.n_actions)
-        self._arm_cache: tuple[int, th.Tensor] | None = None
+        self._action_projection_cache: tuple[int, th.Tensor] | None = None
         self._setup_optimizer()
 
     @property
@@ -137,9 +137,9 @@ class AR4EModule(CuriosityModule):
         :param images: network input, float (B, C, H, W)
         :return: (state projection (B, 40, h3, w3), phi (B, feature_dim))
         """
-        network = self.forward_model
-        state = network.state_projection(network.trunk(images))
-        return state, self.unit_features(network.predict_projected(state, self.action_projections()[self.noop_code]))
+        state = self.forward_model.encode_state(images)
+        no_action = self.action_projections()[self.noop_code]
+        return state, self.unit_features(self.forward_model.predict_projected(state, no_action))
 
     def replace_forward_model(self, forward_model: StateTransitionNetwork) -> None:
         """Use another network as f from now on (e.g. a policy's, to share its weights; see
@@ -172,10 +172,10 @@ class AR4EModule(CuriosityModule):
         """
         if th.is_grad_enabled():
             return self.forward_model.action_projections()
-        if self._arm_cache is None or self._arm_cache[0] != self.weights_version:
+        if self._action_projection_cache is None or self._action_projection_cache[0] != self.weights_version:
             with th.inference_mode():
-                self._arm_cache = (self.weights_version, self.forward_model.action_projections())
-        return self._arm_cache[1]
+                self._action_projection_cache = (self.weights_version, self.forward_model.action_projections())
+        return self._action_projection_cache[1]
 
     def negative_actions(self, actions: th.Tensor) -> th.Tensor:
         """The triplet's a~: for each a_t a different action, uniform over the other n - 1.
@@ -204,8 +204,7 @@ class AR4EModule(CuriosityModule):
     ) -> tuple[th.Tensor, Encoding]:
         # f(s_t, a_t) and phi(s_t+1) = f(s_t+1, no action) in one batched pass of the head.
         batch = len(actions)
-        network = self.forward_model
-        next_state = network.state_projection(network.trunk(next_images))
+        next_state = self.forward_model.encode_state(next_images)
         codes = th.cat([actions, th.full_like(actions, self.noop_code)])
         prediction, next_features = self.predict(th.cat([encoded[0], next_state]), codes).split(batch)
         error = self.reduce_features((self.reward_features(prediction) - self.reward_features(next_features)) ** 2)
