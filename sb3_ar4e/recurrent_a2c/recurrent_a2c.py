@@ -54,6 +54,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
     instead of the reward the policy trains on, so that the surprises of a curiosity reward are not imitated,
     and compares them with a value head of r_e alone on the critic's latent
     (:mod:`~sb3_ar4e.recurrent_a2c.extrinsic_value`), trained with the policy on n-step returns of r_e.
+    ``sil_learning_starts`` holds the replay back until that many env steps (the buffer fills from the
+    start, as SB3's ``learning_starts``), so that a curious agent learns to leave its start before its own
+    best returns are amplified.
 
     :param policy: "CnnLstmPolicy", "MlpLstmPolicy" or a ``RecurrentActorCriticPolicy`` subclass
     :param env: the environment to learn from (if registered in Gym, can be str)
@@ -77,6 +80,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
     :param sil_reward: ``"total"`` (default, the SIL paper's): returns of the reward the policy trains on;
         ``"extrinsic"``: of ``info["extrinsic_reward"]`` where the infos have it (else the reward itself),
         compared with a value head of that reward alone
+    :param sil_learning_starts: env steps (``num_timesteps``) before the first self-imitation step; 0 (the
+        SIL paper's): from the first rollout
     :param use_sde: use generalised State Dependent Exploration (Box actions)
     :param sde_sample_freq: sample a new gSDE noise matrix every n steps (-1: once per rollout)
     :param rollout_buffer_class: a :class:`RecurrentSequenceRolloutBuffer` subclass (None: that class)
@@ -117,6 +122,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         sil_alpha: float = 0.6,
         sil_beta: float = 0.1,
         sil_reward: str = "total",
+        sil_learning_starts: int = 0,
         use_sde: bool = False,
         sde_sample_freq: int = -1,
         rollout_buffer_class: type[RecurrentSequenceRolloutBuffer] | None = None,
@@ -161,7 +167,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self.batch_size = batch_size
         self.sil_updates, self.sil_batch_size, self.sil_buffer_size = sil_updates, sil_batch_size, sil_buffer_size
         self.sil_value_coef, self.sil_alpha, self.sil_beta = sil_value_coef, sil_alpha, sil_beta
-        self.sil_reward = sil_reward
+        self.sil_reward, self.sil_learning_starts = sil_reward, sil_learning_starts
         self._sil_rewards: np.ndarray | None = None
         self.self_imitation: SelfImitationBuffer | None = None
         self._last_lstm_states: RNNStates | None = None
@@ -172,7 +178,14 @@ class RecurrentA2C(OnPolicyAlgorithm):
         check_batch_size(self.batch_size, self.n_steps, self.n_envs)
         if self.sil_batch_size is None:
             self.sil_batch_size = 2 * self.n_steps * self.n_envs
-        check_self_imitation(self.sil_updates, self.sil_batch_size, self.sil_buffer_size, self.n_steps, self.sil_reward)
+        check_self_imitation(
+            self.sil_updates,
+            self.sil_batch_size,
+            self.sil_buffer_size,
+            self.n_steps,
+            self.sil_reward,
+            self.sil_learning_starts,
+        )
         super()._setup_model()
         lstm = self.policy.lstm_actor
         state_shape = (lstm.num_layers, self.n_envs, lstm.hidden_size)
@@ -376,8 +389,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 rewards=self._sil_rewards,
                 values=None if head is None else th.cat(extrinsic_values).reshape(self.n_envs, -1).T.cpu().numpy(),
             )
-            for _ in range(self.sil_updates):
-                self._train_self_imitation()
+            if self.num_timesteps >= self.sil_learning_starts:
+                for _ in range(self.sil_updates):
+                    self._train_self_imitation()
 
         explained_var = explained_variance(self.rollout_buffer.values.flatten(), self.rollout_buffer.returns.flatten())
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")

@@ -70,20 +70,28 @@ def check_batch_size(batch_size: int | None, n_steps: int, n_envs: int) -> None:
 SELF_IMITATION_REWARDS: tuple[str, ...] = ("total", "extrinsic")
 
 
-def check_self_imitation(updates: int, batch_size: int, buffer_size: int, n_steps: int, reward: str = "total") -> None:
-    """Raise a ValueError for a negative number of self-imitation updates, an unknown reward, or (when they
-    are on) a batch that is not whole sequences of ``n_steps`` or a buffer smaller than one batch.
+def check_self_imitation(
+    updates: int, batch_size: int, buffer_size: int, n_steps: int, reward: str = "total", learning_starts: int = 0
+) -> None:
+    """Raise a ValueError for a negative number of self-imitation updates or start step, an unknown reward,
+    or (when they are on) a batch that is not whole sequences of ``n_steps`` or a buffer smaller than one batch.
 
     :param updates: self-imitation gradient steps per rollout (0: off)
     :param batch_size: replayed transitions per step
     :param buffer_size: transitions the self-imitation buffer keeps
     :param n_steps: steps per env in a rollout (the length of a replayed sequence)
     :param reward: one of :data:`SELF_IMITATION_REWARDS`
+    :param learning_starts: env steps before the first self-imitation step
     """
     if isinstance(updates, bool) or not isinstance(updates, int) or updates < 0:
         raise ValueError(f"RecurrentA2C's sil_updates must be an int >= 0 (0: no self-imitation), got {updates!r}")
     if reward not in SELF_IMITATION_REWARDS:
         raise ValueError(f"RecurrentA2C's sil_reward must be one of {SELF_IMITATION_REWARDS}, got {reward!r}")
+    if isinstance(learning_starts, bool) or not isinstance(learning_starts, int) or learning_starts < 0:
+        raise ValueError(
+            f"RecurrentA2C's sil_learning_starts must be an int >= 0 (env steps before self-imitation starts), "
+            f"got {learning_starts!r}"
+        )
     if updates == 0:
         return
     if not isinstance(batch_size, int) or batch_size < n_steps or batch_size % n_steps:

@@ -86,6 +86,7 @@ def test_a_batch_size_that_is_not_whole_sequences_is_rejected(make_vec_env, batc
     [
         (dict(sil_updates=-1), r"sil_updates must be an int >= 0 \(0: no self-imitation\), got -1"),
         (dict(sil_updates=True), r"sil_updates must be an int >= 0 .*got True"),
+        (dict(sil_learning_starts=-5), r"sil_learning_starts must be an int >= 0 .*got -5"),
         (dict(sil_updates=1, sil_batch_size=6), r"sil_batch_size replays whole sequences of n_steps=4.*got 6"),
         (dict(sil_updates=1, sil_batch_size=8, sil_buffer_size=4), r"sil_buffer_size must hold .*8\); got 4"),
     ],

@@ -236,6 +236,22 @@ def test_learn_runs_self_imitation_and_a_loaded_model_keeps_settings_not_the_buf
     assert loaded.self_imitation is not None and len(loaded.self_imitation) == 0
 
 
+def test_self_imitation_waits_for_its_learning_starts_while_the_buffer_fills(make_vec_env) -> None:
+    model = clock_model(make_vec_env, sil_learning_starts=30)
+    assert model.self_imitation is not None
+    buffer, train_self_imitation = model.self_imitation, model._train_self_imitation
+    calls: list[tuple[int, int]] = []  # (num_timesteps, stored transitions) at each self-imitation step
+
+    def counted() -> None:
+        calls.append((model.num_timesteps, len(buffer)))
+        train_self_imitation()
+
+    model._train_self_imitation = counted  # type: ignore[method-assign]
+    model.learn(60)  # 10 rollouts of 2 envs x 3 steps
+    assert [step for step, _ in calls] == list(range(30, 61, 6))  # one step per rollout from 30 on
+    assert calls[0][1] >= 10  # the episodes before the start were stored
+
+
 def test_without_self_imitation_there_is_no_buffer(make_vec_env) -> None:
     model = RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), n_steps=5)
     assert model.sil_updates == 0 and model.self_imitation is None
