@@ -2,19 +2,40 @@
 
 from __future__ import annotations
 
-import copy
 import os
 from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 
 from sb3_ar4e.curiosity import CuriosityModule
 from sb3_ar4e.envs import action_names
 from sb3_ar4e.transitions import Transitions
 from sb3_ar4e.wrapper import AR4ERewardWrapper
+
+
+def check_deferrable(model: object, venv: VecEnv | None) -> None:
+    """Raise a ValueError where rewards cannot be paid at the rollout's end: an algorithm without a rollout
+    buffer (off-policy), or a VecNormalize that rescales the rewards outside the AR4E wrapper.
+
+    :param model: the algorithm
+    :param venv: its env, outermost first
+    """
+    if not hasattr(model, "rollout_buffer"):
+        raise ValueError(
+            f"train_in_background adds r_i to an on-policy rollout buffer at each rollout end; "
+            f"{type(model).__name__} has none (use an on-policy algorithm such as A2C, PPO or RecurrentA2C)"
+        )
+    env = venv
+    while isinstance(env, VecEnvWrapper) and not isinstance(env, AR4ERewardWrapper):
+        if isinstance(env, VecNormalize) and env.norm_reward:
+            raise ValueError(
+                "train_in_background pays r_i after VecNormalize has scaled the step's reward; put VecNormalize "
+                "inside the AR4ERewardWrapper or set norm_reward=False"
+            )
+        env = env.venv
 
 
 def find_reward_wrapper(venv: VecEnv | None) -> AR4ERewardWrapper:
@@ -40,12 +61,16 @@ class AR4ECallback(BaseCallback):
     and its parts, inverse accuracy, mean ||phi||^2, the forward error relative to the feature change, the
     rollout's mean intrinsic and extrinsic rewards and the mean intrinsic reward of each action.
 
-    With ``train_in_background`` the module trains on each rollout in a second thread while the next rollout
-    is collected, so the engines, the policy and the module's update share both cores. The rewards then come
-    from a copy of the module's weights taken at each rollout end: they lag the module by one rollout (as A3C's
-    workers lag the shared weights), and the losses logged at a rollout end are those of the update on the
-    rollout before. The module draws its random numbers (AR4E's a~) from a generator of its own, so a run stays
-    reproducible. Call :meth:`wait_for_training` before saving the module outside this callback.
+    With ``train_in_background`` the module trains on each rollout in a second thread while the policy
+    updates and the next rollout is collected, so the engines, the policy and the module's update share both
+    cores. The wrapper then defers r_i (``defer_rewards``): at each rollout end, once the update on the rollout
+    before has finished, it pays the rollout's r_i, which this callback adds to the algorithm's rollout buffer
+    before recomputing its returns and advantages. So the rewards are the plain path's, from the module
+    trained on every earlier rollout, not a rollout late; only the losses logged at a rollout end are those of
+    the update on the rollout before. It needs an on-policy algorithm (a ``rollout_buffer``) and no reward
+    wrapper outside the AR4E one that rescales rewards (VecNormalize's ``norm_reward``). The module draws its
+    random numbers (AR4E's a~) from a generator of its own, so a run stays reproducible. Call
+    :meth:`wait_for_training` before saving the module outside this callback.
 
     :param n_epochs: passes over each rollout's transitions
     :param batch_size: transitions per module update; None trains on the whole rollout in one step
@@ -94,17 +119,16 @@ class AR4ECallback(BaseCallback):
                     "train_in_background needs a module with weights of its own: this one shares its forward model "
                     "with the policy, whose update would write the same tensors at the same time"
                 )
+            check_deferrable(self.model, self.model.get_env())
             if self.module.generator is None:
                 seed = self.seed if self.seed is not None else int(th.randint(2**62, ()).item())
                 self.module.generator = th.Generator(device=self.module.device).manual_seed(seed)
-            self.wrapper.reward_stream.network = copy.deepcopy(self.module)
+            self.wrapper.defer_rewards = True
             self._executor = ThreadPoolExecutor(1, thread_name_prefix="AR4ECallback")
 
     def _on_training_start(self) -> None:
         if self.load_path is not None and os.path.exists(self.load_path):
             self.module.restore(self.load_path)
-            if self._executor is not None:  # the rewards' copy was taken before the load
-                self.wrapper.reward_stream.network.load_state_dict(self.module.state_dict())
             if self.verbose:
                 print(f"AR4ECallback: loaded the curiosity module from {self.load_path}")
 
@@ -132,8 +156,8 @@ class AR4ECallback(BaseCallback):
             n_updates = self.module.n_updates
         else:
             self.wait_for_training()
+            self._add_deferred_rewards()
             parts, self._finished, n_updates = self._finished or {}, None, self.module.n_updates
-            self.wrapper.reward_stream.network.load_state_dict(self.module.state_dict())  # next rollout's rewards
             self._pending = self._executor.submit(self._train, transitions)
         for name, values in parts.items():
             self.logger.record(f"curiosity/{name}", float(np.mean(values)))
@@ -147,6 +171,19 @@ class AR4ECallback(BaseCallback):
                 # too long for SB3's stdout table, whose truncated names would collide (TURN_LEFT, TURN_RIGHT)
                 key = f"curiosity/intrinsic_reward_by_action/{name}"
                 self.logger.record(key, float(value), exclude="stdout")
+
+    def _add_deferred_rewards(self) -> None:
+        """Add the rollout's r_i, paid now, to the rollout buffer's rewards, and recompute its returns."""
+        buffer = self.model.rollout_buffer  # type: ignore[attr-defined]
+        corrections = self.wrapper.pay_deferred_rewards()
+        if corrections.shape != buffer.rewards.shape:
+            raise RuntimeError(
+                f"AR4ECallback(train_in_background=True) paid r_i for {corrections.shape[0]} steps of "
+                f"{corrections.shape[1]} envs, but the rollout buffer holds {buffer.rewards.shape}: the wrapper was "
+                "stepped outside the algorithm's rollouts"
+            )
+        buffer.rewards += corrections
+        buffer.compute_returns_and_advantage(last_values=self.locals["values"], dones=self.locals["dones"])
 
     def _on_training_end(self) -> None:
         self.wait_for_training()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
@@ -13,6 +13,18 @@ from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.curiosity.spaces import spaces_match
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
 from sb3_ar4e.transitions import TransitionRecorder, Transitions
+
+
+class _Step(NamedTuple):
+    """One VecEnv step, as the reward of its transitions needs it."""
+
+    observations: np.ndarray  # s_t
+    actions: np.ndarray
+    next_observations: np.ndarray  # s_t+1, terminal frames where an episode ended
+    new_observations: np.ndarray  # what the VecEnv returned: the next step's s_t
+    done_rows: np.ndarray
+    extrinsic: np.ndarray
+    infos: list[dict[str, Any]]
 
 
 class AR4ERewardWrapper(VecEnvWrapper):
@@ -28,6 +40,11 @@ class AR4ERewardWrapper(VecEnvWrapper):
     reward only; a VecMonitor outside logs the total. To stop SB3 bootstrapping timeouts (which, with a positive
     r_i at every step, makes not ending worth more than the goal), wrap it in
     :class:`~sb3_ar4e.VecTimeoutAsTerminal`.
+
+    With ``defer_rewards`` (which :class:`~sb3_ar4e.AR4ECallback` sets when it trains the module in the
+    background) a step returns the reward without r_i, and :meth:`pay_deferred_rewards` computes the r_i of
+    the steps taken since, in order, at the rollout's end: the rewards a step-by-step wrapper would have paid
+    with the same weights, the infos' ``intrinsic_reward`` and ``intrinsic_return`` written then.
 
     :param venv: a VecEnv with image observations and ``Discrete`` actions
     :param module: the curiosity module, or the name of one to build from the env's spaces, ``"ar4e"`` or
@@ -105,12 +122,15 @@ class AR4ERewardWrapper(VecEnvWrapper):
         self._reward_count = 0
         n_actions = int(getattr(venv.action_space, "n", 0))
         self._intrinsic_by_action = np.zeros((2, n_actions), dtype=np.float64)  # sums, counts since the pop
+        self.defer_rewards = False
+        self._deferred: list[_Step] = []
 
     def reset(self) -> VecEnvObs:
         observations = self.venv.reset()
         self._observations = observations
         self.reward_stream.reset()
         self._episode_intrinsic[:] = 0.0
+        self._deferred = []
         if self.record_transitions:
             self.recorder.start(observations)
         return observations
@@ -130,30 +150,56 @@ class AR4ERewardWrapper(VecEnvWrapper):
             next_observations = observations.copy()
             for i, frame in terminal_observations.items():
                 next_observations[i] = frame
-        intrinsic = self.reward_stream.step(
-            self._observations, self._actions, next_observations, observations, done_rows
-        )
         if self.record_transitions:
             self.recorder.add(self._actions, observations, terminal_observations)
-        self._observations = observations
-
         extrinsic = np.asarray(extrinsic, dtype=np.float32)
-        self._reward_sums += (extrinsic.sum(), intrinsic.sum())
-        self._reward_count += len(extrinsic)
-        actions = self._actions.reshape(-1).astype(np.int64)
+        for i, info in enumerate(infos):
+            info["extrinsic_reward"] = float(extrinsic[i])
+        step = _Step(self._observations, self._actions, next_observations, observations, done_rows, extrinsic, infos)
+        self._observations = observations
+        if self.defer_rewards:
+            for i in done_rows:  # until the rollout's end pays it (NaN if training stops before)
+                infos[i]["intrinsic_return"] = float("nan")
+            self._deferred.append(step)
+            return observations, self._total_reward(extrinsic, np.zeros_like(extrinsic)), dones, infos
+        return observations, self._pay(step), dones, infos
+
+    def pay_deferred_rewards(self) -> np.ndarray:
+        """With ``defer_rewards``: compute r_i of the steps taken since the last call, step after step as
+        :meth:`step_wait` would have, with the module's weights now; write their infos' ``intrinsic_reward``
+        and ``intrinsic_return``, and return what each step's reward lacks.
+
+        :return: float32, shape (steps, n_envs): the total reward minus the one the step returned
+        """
+        steps, self._deferred = self._deferred, []
+        corrections = [
+            self._pay(step) - self._total_reward(step.extrinsic, np.zeros_like(step.extrinsic)) for step in steps
+        ]
+        return np.array(corrections, dtype=np.float32).reshape(len(steps), self.num_envs)
+
+    def _pay(self, step: _Step) -> np.ndarray:
+        """r_i of one step: its infos and statistics get it; return the step's total reward."""
+        intrinsic = self.reward_stream.step(
+            step.observations, step.actions, step.next_observations, step.new_observations, step.done_rows
+        )
+        self._reward_sums += (step.extrinsic.sum(), intrinsic.sum())
+        self._reward_count += len(intrinsic)
+        actions = step.actions.reshape(-1).astype(np.int64)
         np.add.at(self._intrinsic_by_action, (0, actions), intrinsic)
         np.add.at(self._intrinsic_by_action, (1, actions), 1.0)
         self._episode_intrinsic += intrinsic
-        for i, info in enumerate(infos):
-            info["extrinsic_reward"] = float(extrinsic[i])
+        for i, info in enumerate(step.infos):
             info["intrinsic_reward"] = float(intrinsic[i])
-            if dones[i]:
-                info["intrinsic_return"] = float(self._episode_intrinsic[i])
-                self._episode_intrinsic[i] = 0.0
+        for i in step.done_rows:
+            step.infos[i]["intrinsic_return"] = float(self._episode_intrinsic[i])
+            self._episode_intrinsic[i] = 0.0
+        return self._total_reward(step.extrinsic, intrinsic)
+
+    def _total_reward(self, extrinsic: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         rewards = intrinsic if self.intrinsic_only else extrinsic if self.extrinsic_only else extrinsic + intrinsic
         if self.total_reward_clip is not None:
             rewards = np.clip(rewards, -self.total_reward_clip, self.total_reward_clip)
-        return observations, rewards.astype(np.float32), dones, infos
+        return rewards.astype(np.float32)
 
     def pop_transitions(self) -> Transitions:
         """The transitions recorded since the last call (the callback trains the module on them).

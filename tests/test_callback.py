@@ -1,14 +1,15 @@
 """AR4ECallback: finds the wrapper, trains the module each rollout, logs under curiosity/, saves and loads."""
 
-import copy
 import csv
 
 import numpy as np
 import pytest
 import torch as th
-from stable_baselines3 import A2C, PPO
+from stable_baselines3 import A2C, DQN, PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import VecNormalize
 
 from sb3_ar4e import (
     AR4ECallback,
@@ -80,52 +81,60 @@ def test_a_model_without_the_wrapper_is_named(make_venv):
         AR4ECallback(n_epochs=0)
 
 
-class RecordSteps(BaseCallback):
-    """Each step's transitions (s_t, a_t, s_t+1 with terminal frames) and the r_i the wrapper paid."""
+class RecordRollouts(BaseCallback):
+    """At each rollout end (after AR4ECallback's): the buffer's rewards and returns, and the r_i and
+    intrinsic returns the wrapper wrote into the rollout's infos."""
 
     def __init__(self) -> None:
         super().__init__()
-        self.steps: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self.rollouts: list[dict[str, np.ndarray]] = []
+        self._infos: list[dict] = []
 
     def _on_step(self) -> bool:
-        infos = self.locals["infos"]
-        next_observations = self.locals["new_obs"].copy()
-        for i, info in enumerate(infos):
-            if "terminal_observation" in info:
-                next_observations[i] = info["terminal_observation"]
-        rewards = np.array([info["intrinsic_reward"] for info in infos], dtype=np.float32)
-        self.steps.append((self.model._last_obs.copy(), self.locals["actions"].copy(), next_observations, rewards))
+        self._infos.extend(self.locals["infos"])
         return True
 
+    def _on_rollout_end(self) -> None:
+        buffer = self.model.rollout_buffer
+        self.rollouts.append(
+            {
+                "rewards": buffer.rewards.copy(),
+                "returns": buffer.returns.copy(),
+                "intrinsic": np.array([info["intrinsic_reward"] for info in self._infos]),
+                "intrinsic_returns": np.array([info["intrinsic_return"] for info in self._infos if "episode" in info]),
+            }
+        )
+        self._infos = []
 
-def learn_two_rollouts(make_venv, train_in_background: bool) -> tuple[AR4ERewardWrapper, RecordSteps, AR4EModule]:
-    """A2C with AR4E for 2 rollouts of 4 steps x 2 envs; also the module as it was before any update."""
+
+def learn_rollouts(make_venv, algo, train_in_background: bool, **wrapper_kwargs):
+    """``algo`` with AR4E for 4 rollouts of 4 steps x 2 envs (Monitor-wrapped, episodes of 3 and 4 steps)."""
     th.manual_seed(0)
-    env = AR4ERewardWrapper(make_venv())
+    venv = make_venv()
+    venv.envs = [Monitor(env) for env in venv.envs]
+    env = AR4ERewardWrapper(venv, episodic_novelty="frame", **wrapper_kwargs)
     env.module.generator = th.Generator().manual_seed(5)  # both paths draw a~ alike, apart from the policy
-    untrained = copy.deepcopy(env.module)
-    record = RecordSteps()
-    model = A2C("CnnPolicy", env, n_steps=4, seed=0, policy_kwargs=POLICY)
-    model.learn(16, callback=[AR4ECallback(seed=0, train_in_background=train_in_background), record])
-    return env, record, untrained
+    record = RecordRollouts()
+    policy = "CnnLstmPolicy" if algo is RecurrentA2C else "CnnPolicy"
+    model = algo(policy, env, n_steps=4, seed=0, policy_kwargs=POLICY)
+    model.learn(32, callback=[AR4ECallback(seed=0, train_in_background=train_in_background), record])
+    return env, record, model
 
 
-def test_background_training_updates_alike_and_pays_rewards_one_rollout_late(make_venv):
-    plain, plain_steps, untrained = learn_two_rollouts(make_venv, train_in_background=False)
-    background, background_steps, _ = learn_two_rollouts(make_venv, train_in_background=True)
-    assert background.module.n_updates == plain.module.n_updates == 2
+@pytest.mark.parametrize("algo", [A2C, RecurrentA2C])
+def test_background_training_pays_the_plain_paths_rewards_and_updates_alike(make_venv, algo):
+    plain, plain_record, plain_model = learn_rollouts(make_venv, algo, train_in_background=False)
+    background, background_record, background_model = learn_rollouts(make_venv, algo, train_in_background=True)
+    assert background.defer_rewards and not plain.defer_rewards
+    assert background.module.n_updates == plain.module.n_updates == 4
     for a, b in zip(plain.module.parameters(), background.module.parameters(), strict=True):
         assert th.equal(a, b)  # the same updates on the same transitions
-    for step, (plain_step, background_step) in enumerate(zip(plain_steps.steps, background_steps.steps, strict=True)):
-        for a, b in zip(plain_step[:3], background_step[:3], strict=True):
-            np.testing.assert_array_equal(a, b)  # the same trajectories: the policy's update saw the same rewards
-        if step < 4:  # the first rollout: the untrained weights on both paths
-            np.testing.assert_array_equal(plain_step[3], background_step[3])
-        else:  # the second: the plain path's rewards come from the updated module, the background's are a rollout late
-            observations, actions, next_observations, paid = background_step
-            expected = untrained.intrinsic_reward(observations, actions, next_observations)
-            np.testing.assert_allclose(paid, expected, rtol=1e-4)
-            assert not np.allclose(paid, plain_step[3], rtol=1e-3, atol=0)
+    for a, b in zip(plain_model.policy.parameters(), background_model.policy.parameters(), strict=True):
+        assert th.equal(a, b)  # the policy's updates saw the same returns
+    for rollout, (expected, paid) in enumerate(zip(plain_record.rollouts, background_record.rollouts, strict=True)):
+        assert len(paid["intrinsic_returns"]) > 0
+        for key, values in expected.items():
+            np.testing.assert_array_equal(paid[key], values, err_msg=f"{key} of rollout {rollout}")
 
 
 def test_background_training_refuses_a_forward_model_shared_with_the_policy(make_venv):
@@ -142,11 +151,32 @@ def test_background_training_pays_rewards_from_a_module_loaded_at_the_start(make
     venv = make_venv()
     saved = ICMModule(venv.observation_space, venv.action_space)
     for parameter in saved.parameters():
-        parameter.data.add_(0.5)  # weights no fresh module has
+        parameter.data.add_(0.02)  # weights no fresh module has
     saved.save(tmp_path / "curiosity.pt")
-    env = AR4ERewardWrapper(venv, module=ICMModule(venv.observation_space, venv.action_space))
-    callback = AR4ECallback(load_path=tmp_path / "curiosity.pt", train_in_background=True)
-    callback.init_callback(A2C("CnnPolicy", env, n_steps=4, policy_kwargs=POLICY))
-    callback.on_training_start({}, {})
-    for a, b in zip(saved.parameters(), env.reward_stream.network.parameters(), strict=True):
-        assert th.equal(a, b)
+
+    def first_rewards(load_path, train_in_background: bool) -> np.ndarray:
+        th.manual_seed(0)
+        env = AR4ERewardWrapper(make_venv(), module=ICMModule(venv.observation_space, venv.action_space))
+        record = RecordRollouts()
+        callback = AR4ECallback(load_path=load_path, train_in_background=train_in_background)
+        A2C("CnnPolicy", env, n_steps=4, seed=0, policy_kwargs=POLICY).learn(8, callback=[callback, record])
+        return record.rollouts[0]["intrinsic"]
+
+    loaded = first_rewards(tmp_path / "curiosity.pt", train_in_background=True)
+    np.testing.assert_array_equal(loaded, first_rewards(tmp_path / "curiosity.pt", train_in_background=False))
+    assert not np.allclose(loaded, first_rewards(None, train_in_background=True))
+
+
+def test_background_training_refuses_an_off_policy_algorithm(make_venv):
+    model = DQN("CnnPolicy", AR4ERewardWrapper(make_venv()), learning_starts=0, policy_kwargs=POLICY, buffer_size=64)
+    with pytest.raises(ValueError, match="DQN has none .*on-policy"):
+        model.learn(8, callback=AR4ECallback(train_in_background=True))
+
+
+def test_background_training_refuses_rewards_normalised_outside_the_wrapper(make_venv):
+    env = VecNormalize(AR4ERewardWrapper(make_venv()), norm_obs=False, norm_reward=True)
+    with pytest.raises(ValueError, match="inside the AR4ERewardWrapper or set norm_reward=False"):
+        A2C("CnnPolicy", env, n_steps=4, policy_kwargs=POLICY).learn(8, callback=AR4ECallback(train_in_background=True))
+    # inside it, or without norm_reward, is fine
+    env = VecNormalize(AR4ERewardWrapper(make_venv()), norm_obs=False, norm_reward=False)
+    A2C("CnnPolicy", env, n_steps=4, policy_kwargs=POLICY).learn(8, callback=AR4ECallback(train_in_background=True))

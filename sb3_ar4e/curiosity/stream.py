@@ -21,15 +21,10 @@ class IntrinsicRewardStream:
 
     :param module: the curiosity module: its reward normalisation and eta turn errors into rewards
     :param novelty: an episodic factor on the rewards, or None
-    :param network: the module whose weights compute the errors; None: ``module`` itself. A copy lets ``module``
-        train in another thread meanwhile (see :class:`~sb3_ar4e.AR4ECallback`'s ``train_in_background``)
     """
 
-    def __init__(
-        self, module: CuriosityModule, novelty: EpisodicNovelty | None = None, network: CuriosityModule | None = None
-    ) -> None:
+    def __init__(self, module: CuriosityModule, novelty: EpisodicNovelty | None = None) -> None:
         self.module = module
-        self.network = network if network is not None else module
         self.novelty = novelty
         self._encoded: Encoding | None = None
         self._version = -1
@@ -59,7 +54,7 @@ class IntrinsicRewardStream:
         :param done_rows: indices of the envs whose episode ended
         :return: float32 rewards, shape (n_envs,)
         """
-        module = self.network
+        module = self.module
         with th.inference_mode():
             if self._encoded is None or self._version != module.weights_version:
                 self._encoded = module.encode_observations(observations)

@@ -42,6 +42,7 @@ RESUMABLE_FIELDS: frozenset[str] = frozenset(
         "log_interval",
         "torch_threads",
         "vec_env",
+        "curiosity_in_background",
         "logdir",
     }
 )
@@ -231,9 +232,9 @@ class TrainConfig:
     :param torch_threads: torch CPU threads (1: ViZDoom's engine processes need the other cores)
     :param vec_env: ``"dummy"`` (SB3's DummyVecEnv, one env after another) or ``"threaded"``
         (:class:`~sb3_ar4e.ThreadedVecEnv`, every engine at once); the same steps either way
-    :param curiosity_in_background: train the module on each rollout in a second thread while the next one is
-        collected (:class:`~sb3_ar4e.AR4ECallback`'s ``train_in_background``): rewards lag the module by one
-        rollout; not with ``share_features``
+    :param curiosity_in_background: train the module on each rollout in a second thread while the policy
+        updates and the next rollout is collected (:class:`~sb3_ar4e.AR4ECallback`'s ``train_in_background``);
+        the rollout's rewards are then paid at its end, the same as in step; not with ``share_features``
     :param logdir: parent folder of run directories
     """
 

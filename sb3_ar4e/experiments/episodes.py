@@ -7,7 +7,7 @@ import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -48,8 +48,9 @@ class EpisodeLogCallback(BaseCallback):
     """Appends a CSV row per finished episode and the envs' positions every ``position_interval`` steps, and
     keeps the recent episodes and the step rate for progress displays and reports.
 
-    Files are opened for appending and flushed at each rollout end; a resumed run first cuts them back to
-    the sizes its checkpoint recorded (:meth:`truncate`), so no episode is counted twice.
+    An episode's row is written at the end of the rollout it ended in (when a wrapper that defers r_i has
+    written its intrinsic return). Files are opened for appending and flushed at each rollout end; a resumed
+    run first cuts them back to the sizes its checkpoint recorded (:meth:`truncate`), so no episode is counted twice.
 
     :param episodes_path: the per-episode CSV
     :param positions_path: the positions CSV
@@ -76,6 +77,8 @@ class EpisodeLogCallback(BaseCallback):
         self.start_step = 0
         self._episodes_file: IO[str] | None = None
         self._positions_file: IO[str] | None = None
+        #: (step, env, info, elapsed) of the episodes that ended in this rollout: written at its end
+        self._ended: list[tuple[int, int, dict[str, Any], float]] = []
 
     @staticmethod
     def truncate(path: str | os.PathLike, size: int) -> None:
@@ -127,12 +130,23 @@ class EpisodeLogCallback(BaseCallback):
         assert self._episodes_file is not None and self._positions_file is not None
         infos, dones = self.locals["infos"], self.locals["dones"]
         for env_index in np.flatnonzero(dones):
-            info = infos[env_index]
-            if "episode" not in info:  # a done without Monitor's episode summary is no true episode end
-                continue
+            if "episode" in infos[env_index]:  # a done without Monitor's episode summary is no true episode end
+                self._ended.append((self.num_timesteps, int(env_index), infos[env_index], self.elapsed))
+        if self.n_calls % self.position_interval == 0:
+            for env_index, info in enumerate(infos):
+                if "position" in info:
+                    x, y = info["position"]
+                    self._positions_file.write(f"{self.num_timesteps},{env_index},{x:.0f},{y:.0f}\n")
+        return True
+
+    def _write_ended(self) -> None:
+        """Write the episodes that ended since the last call: at the rollout's end, when a wrapper that defers
+        r_i (AR4ECallback's ``train_in_background``) has written their intrinsic returns."""
+        assert self._episodes_file is not None
+        for step, env_index, info, elapsed in self._ended:
             episode = info["episode"]
             record = EpisodeRecord(
-                step=self.num_timesteps,
+                step=step,
                 extrinsic_return=float(episode["r"]),
                 length=int(episode["l"]),
                 success=bool(episode.get("success", info.get("success", False))),
@@ -142,20 +156,17 @@ class EpisodeLogCallback(BaseCallback):
             self.n_episodes += 1
             self._episodes_file.write(
                 f"{record.step},{record.extrinsic_return:.6g},{record.length},{int(record.success)},"
-                f"{record.intrinsic_return:.6g},{env_index},{self.elapsed:.1f}\n"
+                f"{record.intrinsic_return:.6g},{env_index},{elapsed:.1f}\n"
             )
-        if self.n_calls % self.position_interval == 0:
-            for env_index, info in enumerate(infos):
-                if "position" in info:
-                    x, y = info["position"]
-                    self._positions_file.write(f"{self.num_timesteps},{env_index},{x:.0f},{y:.0f}\n")
-        return True
+        self._ended = []
 
     def flush(self) -> tuple[int, int]:
-        """Flush both files.
+        """Write the episodes that ended, and flush both files.
 
         :return: their sizes in bytes (what a checkpoint records)
         """
+        if self._episodes_file is not None and not self._episodes_file.closed:
+            self._write_ended()
         sizes = []
         for file, path in ((self._episodes_file, self.episodes_path), (self._positions_file, self.positions_path)):
             if file is not None and not file.closed:

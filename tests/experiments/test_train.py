@@ -348,6 +348,16 @@ def test_lifelong_counts_are_checkpointed_and_resumed_with_threaded_envs_and_bac
     )
 
 
+def test_background_training_logs_each_episodes_intrinsic_return_and_may_be_switched_on_a_resume(tmp_path):
+    run_dir = train(tiny_config(tmp_path, total_timesteps=80, curiosity_in_background=True), progress="none")
+    episodes = read_episodes(run_dir / "episodes.csv")
+    assert len(episodes["step"]) == 2  # one 30-step episode per env
+    assert np.all(np.isfinite(episodes["intrinsic_return"])) and np.all(episodes["intrinsic_return"] > 0)
+    config = tiny_config(tmp_path, total_timesteps=160, curiosity_in_background=False)
+    train(config, run_dir, resume=True, progress="none")  # it changes the threads, not what is learnt
+    assert read_episodes(run_dir / "episodes.csv")["step"][-1] > 80
+
+
 def test_a_closed_stdout_does_not_stop_training(tmp_path):
     command = [sys.executable, "-m", "sb3_ar4e", "train", "--timesteps", "120", "--n-envs", "2", "--device", "cpu"]
     command += ["--checkpoint-freq", "40", "--logdir", str(tmp_path), "--progress", "lines"]
