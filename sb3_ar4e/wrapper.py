@@ -58,8 +58,9 @@ class AR4ERewardWrapper(VecEnvWrapper):
     :param record_transitions: keep the transitions for the callback to train the module on
     :param max_recorded_steps: keep at most this many recent steps when nothing pops them
     :param episodic_novelty: multiply r_i by 1 / sqrt(visits of s_t+1's code in the episode): ``"phi"``
-        (SimHash of the module's features), ``"frame"`` (a coarse frame), an :class:`EpisodicNovelty`, or None
-        (default, the paper's reward)
+        (SimHash of the module's features), ``"frame"`` (a coarse frame), ``"position"`` (the map cell of
+        ``info["position"]``, an oracle place code), an :class:`EpisodicNovelty`, or None (default, the paper's
+        reward)
     :param total_reward_clip: clip r_e + r_i to [-c, c], as the ICM reference clips its total reward to
         [-1, 1]; None (default) does not clip
     """
@@ -179,8 +180,11 @@ class AR4ERewardWrapper(VecEnvWrapper):
 
     def _pay(self, step: _Step) -> np.ndarray:
         """r_i of one step: its infos and statistics get it; return the step's total reward."""
+        positions = None
+        if self.episodic_novelty is not None and self.episodic_novelty.code == "position":
+            positions = _positions(step.infos)
         intrinsic = self.reward_stream.step(
-            step.observations, step.actions, step.next_observations, step.new_observations, step.done_rows
+            step.observations, step.actions, step.next_observations, step.new_observations, step.done_rows, positions
         )
         self._reward_sums += (step.extrinsic.sum(), intrinsic.sum())
         self._reward_count += len(intrinsic)
@@ -239,6 +243,13 @@ def _noop_action(venv: VecEnv) -> int | None:
         return venv.get_attr("noop_action", indices=[0])[0]
     except AttributeError:
         return None
+
+
+def _positions(infos: list[dict[str, Any]]) -> np.ndarray | None:
+    """Each env's ``info["position"]`` after the step, shape (n_envs, 2); None when an info lacks it."""
+    if not all("position" in info for info in infos):
+        return None
+    return np.array([info["position"] for info in infos], dtype=np.float64)
 
 
 def _terminal_observation(info: dict, env_index: int) -> np.ndarray:

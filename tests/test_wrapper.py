@@ -3,9 +3,11 @@
 import numpy as np
 import pytest
 from gymnasium import spaces
-from stable_baselines3.common.vec_env import VecFrameStack, VecMonitor, VecNormalize, VecTransposeImage
+from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecMonitor, VecNormalize, VecTransposeImage
 
 from sb3_ar4e import AR4EModule, AR4ERewardWrapper, ICMModule, VecTimeoutAsTerminal
+
+from .conftest import ScriptedImageEnv
 
 
 def run(env, n_steps: int, seed: int = 0):
@@ -209,3 +211,36 @@ def test_episodic_novelty_divides_a_revisited_states_reward_by_the_root_of_its_v
         assert counted_infos[0]["intrinsic_reward"] == pytest.approx(
             plain_infos[0]["intrinsic_reward"] / np.sqrt(visits), rel=1e-5
         )
+
+
+class WalkingEnv(ScriptedImageEnv):
+    """A scripted env whose agent walks 40 map units along x per step, reported in ``info["position"]``."""
+
+    def step(self, action: int):
+        frame, reward, terminated, truncated, info = super().step(action)
+        return frame, reward, terminated, truncated, {"position": (40.0 * self.t - 20.0, 3.0)}
+
+
+def test_a_position_code_divides_the_reward_of_a_revisited_map_cell():
+    module = AR4EModule(spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3)
+    plain = AR4ERewardWrapper(DummyVecEnv([lambda: WalkingEnv(0, episode_length=10)]), module)
+    counted = AR4ERewardWrapper(
+        DummyVecEnv([lambda: WalkingEnv(0, episode_length=10)]), module, episodic_novelty="position"
+    )
+    try:
+        plain_steps, counted_steps = run(plain, 4), run(counted, 4)
+    finally:
+        plain.close()
+        counted.close()
+    # positions 20, 60, 100, 140: 64-unit cells 0, 0, 1, 2, so the second step revisits the first one's cell
+    for (*_, plain_infos), (*_, counted_infos), visits in zip(plain_steps, counted_steps, (1, 2, 1, 1), strict=True):
+        assert counted_infos[0]["intrinsic_reward"] == pytest.approx(
+            plain_infos[0]["intrinsic_reward"] / np.sqrt(visits), rel=1e-5
+        )
+
+
+def test_a_position_code_names_an_env_without_positions(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv, episodic_novelty="position")
+    env.reset()
+    with pytest.raises(ValueError, match=r"needs each step's info\['position'\]"):
+        env.step(np.zeros(env.num_envs, dtype=np.int64))

@@ -16,6 +16,11 @@ envs (the count bonus of Tang et al. 2017, the lifelong half of NGU's product): 
 a forward move is about the same in the start room as in rooms it has never seen
 (``docs/results/probes/novelty_by_region.py``), so only a count tells the places the agent lives in from new
 ones. 72-77% of the frame codes met away from the sparse start never occur within 150 units of it.
+
+``"position"`` codes a state by the map cell the env reports (``info["position"]``, floored to
+``cell_size``): an oracle place code. It tells whether a factor that pays places rather than views (the
+frame code gives a corridor's repeated walls the same few codes, and the start room's varied views many)
+gets a curious agent further; it needs an env that reports where the agent is (MyWayHome and the maze do).
 """
 
 from __future__ import annotations
@@ -26,8 +31,9 @@ from typing import Any
 import cv2
 import numpy as np
 
-#: How a state is coded: ``"frame"`` (a coarse image) or ``"phi"`` (SimHash of the module's features).
-NOVELTY_CODES: tuple[str, ...] = ("frame", "phi")
+#: How a state is coded: ``"frame"`` (a coarse image), ``"phi"`` (SimHash of the module's features) or
+#: ``"position"`` (the env's map cell).
+NOVELTY_CODES: tuple[str, ...] = ("frame", "phi", "position")
 
 
 class EpisodicNovelty:
@@ -36,10 +42,13 @@ class EpisodicNovelty:
     with ``lifelong``, times ``1 / sqrt(N)``, N the code's visits in every episode of every env so far.
 
     :param code: ``"frame"``: the frame downsampled to ``frame_size`` (INTER_AREA) and quantised to ``levels``
-        grey levels; ``"phi"``: the sign pattern of ``bits`` random projections of phi(s_t+1)
+        grey levels; ``"phi"``: the sign pattern of ``bits`` random projections of phi(s_t+1); ``"position"``:
+        the ``cell_size`` x ``cell_size`` cell of ``info["position"]`` after the step
     :param bits: SimHash bits of the ``"phi"`` code (2**bits possible codes)
     :param frame_size: (height, width) of the ``"frame"`` code
     :param levels: grey levels of the ``"frame"`` code
+    :param cell_size: side of a ``"position"`` cell in map units (64: about a MyWayHome corridor's width,
+        the cell of the coverage measure)
     :param seed: seed of the random projections
     :param lifelong: also divide by the square root of the code's visits over the whole run (kept across
         episodes and resets, saved with :meth:`get_state`; one entry per distinct code)
@@ -51,6 +60,7 @@ class EpisodicNovelty:
         bits: int = 16,
         frame_size: tuple[int, int] = (4, 4),
         levels: int = 4,
+        cell_size: float = 64.0,
         seed: int = 0,
         lifelong: bool = False,
     ) -> None:
@@ -60,6 +70,9 @@ class EpisodicNovelty:
             raise ValueError(f"bits must lie in [1, 64], got {bits}")
         if levels < 2 or 256 % levels:
             raise ValueError(f"levels must divide 256 and be at least 2, got {levels}")
+        if not cell_size > 0:
+            raise ValueError(f"cell_size must be a positive number of map units, got {cell_size!r}")
+        self.cell_size = float(cell_size)
         self.code, self.bits, self.frame_size, self.levels = code, bits, tuple(frame_size), levels
         self.seed, self.lifelong = seed, lifelong
         self._projection: np.ndarray | None = None
@@ -70,14 +83,29 @@ class EpisodicNovelty:
         """Forget every env's episode counts (the VecEnv was reset); the lifelong counts stay."""
         self._counts = []
 
-    def codes(self, features: np.ndarray | None, frames: np.ndarray, channels_first: bool = True) -> list[bytes]:
+    def codes(
+        self,
+        features: np.ndarray | None,
+        frames: np.ndarray,
+        channels_first: bool = True,
+        positions: np.ndarray | None = None,
+    ) -> list[bytes]:
         """The coarse code of each state.
 
         :param features: phi of the states, shape (B, d) (needed for the ``"phi"`` code)
         :param frames: the states' frames, (B, C, H, W) or (B, H, W, C), 0-255 (for the ``"frame"`` code)
         :param channels_first: the frames' layout
+        :param positions: the states' (x, y) map positions, shape (B, 2) (needed for the ``"position"`` code)
         :return: one hashable code per state
         """
+        if self.code == "position":
+            if positions is None:
+                raise ValueError(
+                    "the 'position' episodic code needs each step's info['position'] (x, y), which MyWayHome and "
+                    "the maze report; this env's infos have none"
+                )
+            cells = np.floor(np.asarray(positions, dtype=np.float64) / self.cell_size).astype(np.int64)
+            return [row.tobytes() for row in cells]
         if self.code == "phi":
             if features is None:
                 raise ValueError("the 'phi' episodic code needs the module's features")

@@ -44,6 +44,7 @@ class IntrinsicRewardStream:
         next_observations: np.ndarray,
         new_observations: np.ndarray,
         done_rows: np.ndarray,
+        positions: np.ndarray | None = None,
     ) -> np.ndarray:
         """Rewards of one VecEnv step.
 
@@ -52,6 +53,7 @@ class IntrinsicRewardStream:
         :param next_observations: s_t+1 (terminal frames where an episode ended)
         :param new_observations: what the VecEnv returned, the next step's s_t
         :param done_rows: indices of the envs whose episode ended
+        :param positions: each env's (x, y) after the step, for a ``"position"`` episodic code
         :return: float32 rewards, shape (n_envs,)
         """
         module = self.module
@@ -65,7 +67,7 @@ class IntrinsicRewardStream:
             factor = None
             if self.novelty is not None:
                 features = module.features(next_encoded).float().cpu().numpy() if self.novelty.code == "phi" else None
-                codes = self.novelty.codes(features, next_observations, module.layout.channels_first)
+                codes = self.novelty.codes(features, next_observations, module.layout.channels_first, positions)
                 factor = self.novelty.factor(codes, done_rows)
             if len(done_rows):
                 rows = th.as_tensor(done_rows, device=module.device)

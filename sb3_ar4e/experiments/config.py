@@ -107,7 +107,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "normalize_features": (False, True, "reward"),
     "feature_reduction": (None, "sum", "mean"),
     "normalize_reward": (None, "reward", "return", "action", "balanced"),
-    "episodic_novelty": (None, "phi", "frame"),
+    "episodic_novelty": (None, "phi", "frame", "position"),
     "vec_env": ("dummy", "threaded"),
 }
 
@@ -195,7 +195,8 @@ class TrainConfig:
     :param episodic_novelty: None (paper), ``"phi"`` or ``"frame"`` (default): multiply r_i by 1 / sqrt(visits
         of s_t+1's coarse code in the episode) (RIDE's episodic count). Measured: it makes the maze agent explore
         (1.39x a random agent's cells at 600k, 1.08x without), but on sparse MyWayHome it keeps the agent in its
-        start room after 400k (a corridor's walls share few codes): 0.97-1.12x at 600k, 1.74-1.75x without
+        start room after 400k (a corridor's walls share few codes): 0.97-1.12x at 600k, 1.74-1.75x without;
+        ``"position"``: the map cell of ``info["position"]``, an oracle place code (a diagnostic)
     :param lifelong_novelty: also divide r_i by sqrt(visits of s_t+1's code over the whole run) (Tang et al.'s
         count bonus); needs ``episodic_novelty``
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip

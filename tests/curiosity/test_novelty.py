@@ -45,6 +45,18 @@ def test_frame_codes_ignore_small_pixel_noise_and_tell_different_scenes_apart():
     assert codes[0] == codes[1] and codes[0] != codes[2]
 
 
+def test_position_codes_are_map_cells():
+    novelty = EpisodicNovelty("position", cell_size=64.0)
+    codes = novelty.codes(
+        None, np.zeros((4, 1, 4, 4), np.uint8), positions=np.array([[1, 1], [63, 0], [64, 0], [-1, 0]])
+    )
+    assert codes[0] == codes[1] and len(set(codes)) == 3  # cells (0, 0), (0, 0), (1, 0), (-1, 0)
+    with pytest.raises(ValueError, match=r"info\['position'\]"):
+        novelty.codes(None, np.zeros((1, 1, 4, 4), np.uint8))
+    with pytest.raises(ValueError, match="cell_size"):
+        EpisodicNovelty("position", cell_size=0)
+
+
 def test_bad_arguments_are_named():
     with pytest.raises(ValueError, match="'frame', 'phi'"):
         EpisodicNovelty("pixels")
