@@ -70,7 +70,7 @@ class AR4ECallback(BaseCallback):
     the update on the rollout before. It needs an on-policy algorithm (a ``rollout_buffer``) and no reward
     wrapper outside the AR4E one that rescales rewards (VecNormalize's ``norm_reward``). The module draws its
     random numbers (AR4E's a~) from a generator of its own, so a run stays reproducible. Call
-    :meth:`wait_for_training` before saving the module outside this callback.
+    :meth:`settle` before saving the module outside this callback.
 
     :param n_epochs: passes over each rollout's transitions
     :param batch_size: transitions per module update; None trains on the whole rollout in one step
@@ -127,6 +127,7 @@ class AR4ECallback(BaseCallback):
             self._executor = ThreadPoolExecutor(1, thread_name_prefix="AR4ECallback")
 
     def _on_training_start(self) -> None:
+        self.settle()  # steps of a learn() that stopped mid-rollout
         if self.load_path is not None and os.path.exists(self.load_path):
             self.module.restore(self.load_path)
             if self.verbose:
@@ -148,6 +149,14 @@ class AR4ECallback(BaseCallback):
         """Wait until a background update has finished (the module's weights are then safe to read or save)."""
         if self._pending is not None:
             self._finished, self._pending = self._pending.result(), None
+
+    def settle(self) -> None:
+        """Wait for a background update, then pay the r_i of the steps taken since the last rollout end (a
+        rollout stopped early: SB3 trains on none of it, but the module's reward statistics and the infos get
+        them, as in step). Call it before saving the module or its reward statistics outside this callback."""
+        self.wait_for_training()
+        if self.wrapper.defer_rewards:
+            self.wrapper.pay_deferred_rewards()
 
     def _on_rollout_end(self) -> None:
         transitions = self.wrapper.pop_transitions()
@@ -186,7 +195,7 @@ class AR4ECallback(BaseCallback):
         buffer.compute_returns_and_advantage(last_values=self.locals["values"], dones=self.locals["dones"])
 
     def _on_training_end(self) -> None:
-        self.wait_for_training()
+        self.settle()
         if self.save_path is not None:
             self.module.save(self.save_path)
             if self.verbose:

@@ -137,6 +137,33 @@ def test_background_training_pays_the_plain_paths_rewards_and_updates_alike(make
             np.testing.assert_array_equal(paid[key], values, err_msg=f"{key} of rollout {rollout}")
 
 
+class StopAtStep(BaseCallback):
+    """Keeps every step's infos; stops learn() after ``stop_at`` of its steps (mid-rollout)."""
+
+    def __init__(self, stop_at: int | None = None) -> None:
+        super().__init__()
+        self.stop_at, self.infos = stop_at, []
+
+    def _on_step(self) -> bool:
+        self.infos.extend(self.locals["infos"])
+        return self.stop_at is None or len(self.infos) < self.stop_at * self.training_env.num_envs
+
+
+def test_a_learn_stopped_mid_rollout_pays_its_steps_and_goes_on_as_in_step(make_venv):
+    def intrinsic_rewards(train_in_background: bool) -> np.ndarray:
+        th.manual_seed(0)
+        env = AR4ERewardWrapper(make_venv())
+        env.module.generator = th.Generator().manual_seed(5)
+        model = A2C("CnnPolicy", env, n_steps=4, seed=0, policy_kwargs=POLICY)
+        callback = AR4ECallback(seed=0, train_in_background=train_in_background)
+        first, second = StopAtStep(stop_at=6), StopAtStep()
+        model.learn(100, callback=[callback, first])  # stops 2 steps into the second rollout
+        model.learn(16, callback=[callback, second], reset_num_timesteps=False)
+        return np.array([info["intrinsic_reward"] for info in first.infos + second.infos])
+
+    np.testing.assert_array_equal(intrinsic_rewards(True), intrinsic_rewards(False))
+
+
 def test_background_training_refuses_a_forward_model_shared_with_the_policy(make_venv):
     venv = make_venv()
     env = AR4ERewardWrapper(venv, module=AR4EModule(venv.observation_space, venv.action_space, noop_action=3))

@@ -256,9 +256,10 @@ def train(
 
 
 def _write_checkpoint(curiosity: AR4ECallback | None, *args: Any) -> Path:
-    """:func:`write_run_checkpoint` once a background update of the module has finished (never mid-update)."""
+    """:func:`write_run_checkpoint` once a background update of the module has finished (never mid-update)
+    and the steps since the last rollout end have been paid (the reward statistics a resume needs)."""
     if curiosity is not None:
-        curiosity.wait_for_training()
+        curiosity.settle()
     return write_run_checkpoint(*args)
 
 
