@@ -223,7 +223,7 @@ def train(
                 config.curiosity_epochs,
                 config.curiosity_batch_size,
                 seed=config.seed,
-                train_in_background=config.curiosity_in_background,
+                train_in_background=config.trains_curiosity_in_background,
             )
         save = functools.partial(
             _write_checkpoint, curiosity, paths.root, model, module, episode_log, config, config.keep_checkpoints
