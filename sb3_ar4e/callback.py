@@ -113,17 +113,19 @@ class AR4ECallback(BaseCallback):
 
     def _init_callback(self) -> None:
         self.wrapper = find_reward_wrapper(self.model.get_env())
-        if self.train_in_background and self._executor is None:
-            if {id(p) for p in self.module.parameters()} & {id(p) for p in self.model.policy.parameters()}:
-                raise ValueError(
-                    "train_in_background needs a module with weights of its own: this one shares its forward model "
-                    "with the policy, whose update would write the same tensors at the same time"
-                )
-            check_deferrable(self.model, self.model.get_env())
-            if self.module.generator is None:
-                seed = self.seed if self.seed is not None else int(th.randint(2**62, ()).item())
-                self.module.generator = th.Generator(device=self.module.device).manual_seed(seed)
-            self.wrapper.defer_rewards = True
+        if not self.train_in_background:
+            return
+        if {id(p) for p in self.module.parameters()} & {id(p) for p in self.model.policy.parameters()}:
+            raise ValueError(
+                "train_in_background needs a module with weights of its own: this one shares its forward model "
+                "with the policy, whose update would write the same tensors at the same time"
+            )
+        check_deferrable(self.model, self.model.get_env())
+        if self.module.generator is None:
+            seed = self.seed if self.seed is not None else int(th.randint(2**62, ()).item())
+            self.module.generator = th.Generator(device=self.module.device).manual_seed(seed)
+        self.wrapper.defer_rewards = True  # until training ends: then the wrapper pays in step again
+        if self._executor is None:
             self._executor = ThreadPoolExecutor(1, thread_name_prefix="AR4ECallback")
 
     def _on_training_start(self) -> None:
@@ -196,6 +198,7 @@ class AR4ECallback(BaseCallback):
 
     def _on_training_end(self) -> None:
         self.settle()
+        self.wrapper.defer_rewards = False  # stepped outside learn() (evaluation, a rollout by hand), it pays in step
         if self.save_path is not None:
             self.module.save(self.save_path)
             if self.verbose:

@@ -88,10 +88,12 @@ class RecordRollouts(BaseCallback):
     def __init__(self) -> None:
         super().__init__()
         self.rollouts: list[dict[str, np.ndarray]] = []
+        self.paid_in_step: list[bool] = []  # whether each step's infos had r_i when the step returned
         self._infos: list[dict] = []
 
     def _on_step(self) -> bool:
         self._infos.extend(self.locals["infos"])
+        self.paid_in_step.append(all("intrinsic_reward" in info for info in self.locals["infos"]))
         return True
 
     def _on_rollout_end(self) -> None:
@@ -125,7 +127,8 @@ def learn_rollouts(make_venv, algo, train_in_background: bool, **wrapper_kwargs)
 def test_background_training_pays_the_plain_paths_rewards_and_updates_alike(make_venv, algo):
     plain, plain_record, plain_model = learn_rollouts(make_venv, algo, train_in_background=False)
     background, background_record, background_model = learn_rollouts(make_venv, algo, train_in_background=True)
-    assert background.defer_rewards and not plain.defer_rewards
+    assert all(plain_record.paid_in_step) and not any(background_record.paid_in_step)  # paid at the rollout end
+    assert not background.defer_rewards  # training ended: stepped by hand, the wrapper pays in step again
     assert background.module.n_updates == plain.module.n_updates == 4
     for a, b in zip(plain.module.parameters(), background.module.parameters(), strict=True):
         assert th.equal(a, b)  # the same updates on the same transitions
