@@ -162,7 +162,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
             for i in done_rows:  # until the rollout's end pays it (NaN if training stops before)
                 infos[i]["intrinsic_return"] = float("nan")
             self._deferred.append(step)
-            return observations, self._total_reward(extrinsic, np.zeros_like(extrinsic)), dones, infos
+            return observations, self._unpaid_reward(extrinsic), dones, infos
         return observations, self._pay(step), dones, infos
 
     def pay_deferred_rewards(self) -> np.ndarray:
@@ -173,9 +173,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         :return: float32, shape (steps, n_envs): the total reward minus the one the step returned
         """
         steps, self._deferred = self._deferred, []
-        corrections = [
-            self._pay(step) - self._total_reward(step.extrinsic, np.zeros_like(step.extrinsic)) for step in steps
-        ]
+        corrections = [self._pay(step) - self._unpaid_reward(step.extrinsic) for step in steps]
         return np.array(corrections, dtype=np.float32).reshape(len(steps), self.num_envs)
 
     def _pay(self, step: _Step) -> np.ndarray:
@@ -198,6 +196,10 @@ class AR4ERewardWrapper(VecEnvWrapper):
             step.infos[i]["intrinsic_return"] = float(self._episode_intrinsic[i])
             self._episode_intrinsic[i] = 0.0
         return self._total_reward(step.extrinsic, intrinsic)
+
+    def _unpaid_reward(self, extrinsic: np.ndarray) -> np.ndarray:
+        """What a deferred step returns: the total reward with r_i = 0."""
+        return self._total_reward(extrinsic, np.zeros_like(extrinsic))
 
     def _total_reward(self, extrinsic: np.ndarray, intrinsic: np.ndarray) -> np.ndarray:
         rewards = intrinsic if self.intrinsic_only else extrinsic if self.extrinsic_only else extrinsic + intrinsic

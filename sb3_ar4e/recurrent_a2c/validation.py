@@ -70,6 +70,12 @@ def check_batch_size(batch_size: int | None, n_steps: int, n_envs: int) -> None:
 SELF_IMITATION_REWARDS: tuple[str, ...] = ("total", "extrinsic")
 
 
+def _check_count(name: str, value: int, meaning: str) -> None:
+    """Raise a ValueError naming ``name`` unless ``value`` is an int >= 0 (a bool is refused)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"RecurrentA2C's {name} must be an int >= 0 ({meaning}), got {value!r}")
+
+
 def check_self_imitation(
     updates: int, batch_size: int, buffer_size: int, n_steps: int, reward: str = "total", learning_starts: int = 0
 ) -> None:
@@ -83,15 +89,10 @@ def check_self_imitation(
     :param reward: one of :data:`SELF_IMITATION_REWARDS`
     :param learning_starts: env steps before the first self-imitation step
     """
-    if isinstance(updates, bool) or not isinstance(updates, int) or updates < 0:
-        raise ValueError(f"RecurrentA2C's sil_updates must be an int >= 0 (0: no self-imitation), got {updates!r}")
+    _check_count("sil_updates", updates, "0: no self-imitation")
     if reward not in SELF_IMITATION_REWARDS:
         raise ValueError(f"RecurrentA2C's sil_reward must be one of {SELF_IMITATION_REWARDS}, got {reward!r}")
-    if isinstance(learning_starts, bool) or not isinstance(learning_starts, int) or learning_starts < 0:
-        raise ValueError(
-            f"RecurrentA2C's sil_learning_starts must be an int >= 0 (env steps before self-imitation starts), "
-            f"got {learning_starts!r}"
-        )
+    _check_count("sil_learning_starts", learning_starts, "env steps before self-imitation starts")
     if updates == 0:
         return
     if not isinstance(batch_size, int) or batch_size < n_steps or batch_size % n_steps:
