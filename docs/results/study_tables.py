@@ -29,9 +29,9 @@ from sb3_ar4e.experiments import (
     read_run_config,
     visited_cells,
 )
-from sb3_ar4e.experiments.config import distinguishing_labels
 from sb3_ar4e.experiments.coverage import cells_per_episode
 from sb3_ar4e.experiments.episodes import read_csv_columns
+from sb3_ar4e.experiments.labels import distinguishing_labels
 from sb3_ar4e.experiments.plotting.curves import rolling_mean
 from sb3_ar4e.experiments.study.tables import cell_rows, read_run_row, success_markdown
 

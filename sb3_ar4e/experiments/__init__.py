@@ -12,10 +12,11 @@ from sb3_ar4e.experiments.checkpoints import (
     save_checkpoint,
     write_run_checkpoint,
 )
-from sb3_ar4e.experiments.config import ALGORITHMS, METHODS, RESUMABLE_FIELDS, ConfigMismatchError, TrainConfig
+from sb3_ar4e.experiments.config import ConfigMismatchError, TrainConfig
 from sb3_ar4e.experiments.coverage import visited_cells
 from sb3_ar4e.experiments.episodes import read_episodes, read_positions, summarize_episodes
 from sb3_ar4e.experiments.evaluate import EvaluationResult, evaluate, evaluate_run
+from sb3_ar4e.experiments.fields import ALGORITHMS, METHODS, RESUMABLE_FIELDS
 from sb3_ar4e.experiments.plotting import plot_arm_responses, plot_exploration_map, plot_learning_curves, plot_runs
 from sb3_ar4e.experiments.reporting import TrainingReport
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config

@@ -13,18 +13,11 @@ from typing import Any
 import sb3_ar4e
 from sb3_ar4e.curiosity import LOSS_ROWS
 from sb3_ar4e.envs import SETTINGS, EngineError
-from sb3_ar4e.experiments.config import (
-    ALGORITHMS,
-    METHODS,
-    PRESETS,
-    TASKS,
-    ConfigMismatchError,
-    TrainConfig,
-    canonical_loss_row,
-    preset_values,
-)
+from sb3_ar4e.experiments.config import ConfigMismatchError, TrainConfig
 from sb3_ar4e.experiments.evaluate import evaluate_run
+from sb3_ar4e.experiments.fields import ALGORITHMS, METHODS, TASKS, canonical_loss_row
 from sb3_ar4e.experiments.plotting import PLOT_KINDS, plot_runs
+from sb3_ar4e.experiments.presets import PRESETS, preset_values
 from sb3_ar4e.experiments.progress import PROGRESS_MODES
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config
 from sb3_ar4e.experiments.signals import sigterm_as_interrupt

@@ -4,21 +4,26 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sb3_ar4e.curiosity import LOSS_ROWS, parse_loss_row
 from sb3_ar4e.envs import normalize_setting
-
-#: ``none`` is the paper's A3C row: the same agent without curiosity.
-METHODS: tuple[str, ...] = ("ar4e", "icm", "none")
-ALGORITHMS: tuple[str, ...] = ("recurrent_a2c", "a2c", "ppo", "recurrent_ppo")
-#: ``mywayhome``: VizDoom MyWayHome in ``setting``; ``maze``: a seeded maze of rooms (:class:`~sb3_ar4e.envs.MazeEnv`,
-#: size and maze seed in ``env_kwargs``), the second sparse task every remedy is tried on.
-TASKS: tuple[str, ...] = ("mywayhome", "maze")
-DEFAULT_LOSSES = "L_F+L_I"
+from sb3_ar4e.experiments.fields import (
+    ALGORITHMS,
+    CHOICES,
+    CURIOSITY_FIELDS,
+    DEFAULT_LOSSES,
+    LABELLED_FIELDS,
+    METHODS,
+    RESUMABLE_FIELDS,
+    TASKS,
+    canonical_choice,
+    canonical_loss_row,
+)
+from sb3_ar4e.experiments.labels import run_label
+from sb3_ar4e.experiments.presets import ADDED_FIELDS, PRESETS
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
 #: reference implementation (beta 0.2, eta 0.01).
@@ -29,23 +34,6 @@ METHOD_DEFAULTS: dict[str, dict[str, float]] = {
 #: eta of a normalised reward (``normalize_reward`` set): the mean r_i per step, against +1 at the goal; a
 #: tenth of it when fine-tuning, as the paper's eta goes from 10 to 1.
 NORMALIZED_ETA = 0.01
-
-#: Fields a resumed run may change: they alter how long or where it runs, not what it learns.
-RESUMABLE_FIELDS: frozenset[str] = frozenset(
-    {
-        "total_timesteps",
-        "device",
-        "checkpoint_freq",
-        "keep_checkpoints",
-        "position_interval",
-        "stats_window",
-        "log_interval",
-        "torch_threads",
-        "vec_env",
-        "curiosity_in_background",
-        "logdir",
-    }
-)
 
 
 class ConfigMismatchError(ValueError):
@@ -64,54 +52,6 @@ class ConfigMismatchError(ValueError):
         )
 
 
-#: Fields :meth:`TrainConfig.label` spells out itself, or that do not change what a run learns.
-LABELLED_FIELDS: tuple[str, ...] = (
-    "method",
-    "task",
-    "setting",
-    "algo",
-    "total_timesteps",
-    "seed",
-    "device",
-    "losses",
-    "intrinsic_only",
-    "init_from",
-)
-#: Fields that only a curiosity module reads.
-CURIOSITY_FIELDS: frozenset[str] = frozenset(
-    {
-        "eta",
-        "beta",
-        "triplet_gamma",
-        "margin",
-        "curiosity_learning_rate",
-        "curiosity_epochs",
-        "curiosity_batch_size",
-        "curiosity_kwargs",
-        "wrapper_kwargs",
-        "normalize_features",
-        "feature_reduction",
-        "normalize_reward",
-        "center_reward",
-        "episodic_novelty",
-        "total_reward_clip",
-        "share_features",
-        "curiosity_in_background",
-        "lifelong_novelty",
-    }
-)
-
-
-#: Fields with a closed set of values (None: the paper's behaviour).
-CHOICES: dict[str, tuple[Any, ...]] = {
-    "normalize_features": (False, True, "reward"),
-    "feature_reduction": (None, "sum", "mean"),
-    "normalize_reward": (None, "reward", "return", "action", "balanced"),
-    "episodic_novelty": (None, "phi", "frame", "position"),
-    "vec_env": ("dummy", "threaded"),
-}
-
-
 def _check_numbers(config: Any) -> None:
     """Refuse a non-number in a numeric field (e.g. ``--set learning_rate=abc``) before SB3 gets it."""
     for item in dataclasses.fields(config):
@@ -121,28 +61,6 @@ def _check_numbers(config: Any) -> None:
         numeric = (int,) if kinds[0] == "int" else (int, float) if kinds[0] == "float" else None
         if numeric and (isinstance(value, bool) or not isinstance(value, numeric)):
             raise ValueError(f"{item.name} must be {'an int' if kinds[0] == 'int' else 'a number'}, got {value!r}")
-
-
-def _short(value: Any) -> str:
-    return f"{value:g}" if isinstance(value, float) else json.dumps(value) if isinstance(value, dict) else str(value)
-
-
-def _choice(value: str, valid: tuple[str, ...], what: str) -> str:
-    key = str(value).strip().lower().replace("-", "_")
-    if key not in valid:
-        raise ValueError(f"unknown {what} {value!r}; valid: {', '.join(valid)}")
-    return key
-
-
-def canonical_loss_row(losses: str) -> str:
-    """The Table III row name as ``LOSS_ROWS`` spells it (e.g. ``"l_f1 + l_i"`` -> ``"L_F1+L_I"``).
-
-    :param losses: a row name, case and spaces ignored
-    :raises ValueError: listing the valid rows
-    """
-    parse_loss_row(losses)
-    key = losses.replace(" ", "").lower()
-    return next(name for name in LOSS_ROWS if name.lower() == key)
 
 
 @dataclass
@@ -295,9 +213,9 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         _check_numbers(self)
-        self.method = _choice(self.method, METHODS, "method")
-        self.algo = _choice(self.algo, ALGORITHMS, "algorithm")
-        self.task = _choice(self.task, TASKS, "task")
+        self.method = canonical_choice(self.method, METHODS, "method")
+        self.algo = canonical_choice(self.algo, ALGORITHMS, "algorithm")
+        self.task = canonical_choice(self.task, TASKS, "task")
         self.setting = normalize_setting(self.setting)
         self.losses = canonical_loss_row(self.losses)
         if self.sil_updates and self.algo != "recurrent_a2c":
@@ -400,25 +318,11 @@ class TrainConfig:
         the hyper-parameters it changes from the defaults, e.g. ``AR4E (eta=1)``.
 
         :param hyperparameters: name only these of the changed hyper-parameters (None: all of them);
-            :func:`distinguishing_labels` passes the ones that differ among the runs compared
+            :func:`~sb3_ar4e.experiments.labels.distinguishing_labels` passes the ones that differ among the runs
+            compared
         :return: a label shared by the runs that differ only in seed
         """
-        algo = {"recurrent_a2c": "A2C", "a2c": "A2C-FF", "ppo": "PPO", "recurrent_ppo": "PPO"}[self.algo]
-        label = {"ar4e": "AR4E", "icm": "ICM", "none": f"{algo} (no curiosity)"}[self.method]
-        if self.curiosity and self.algo != "recurrent_a2c":
-            label += f" / {algo}"
-        if self.losses != DEFAULT_LOSSES:
-            label += f" [{self.losses}]"
-        if self.intrinsic_only:
-            label += ", r_i only"
-        if self.init_from:
-            label += ", fine-tuned"
-        changed = self.changed_hyperparameters()
-        if hyperparameters is not None:
-            changed = {name: value for name, value in changed.items() if name in set(hyperparameters)}
-        if changed:
-            label += " (" + ", ".join(f"{name}={_short(value)}" for name, value in changed.items()) + ")"
-        return label
+        return run_label(self, hyperparameters)
 
     def changed_hyperparameters(self) -> dict[str, Any]:
         """The learning settings this run sets away from the defaults (so runs that differ in them are never
@@ -494,62 +398,6 @@ _FIELD_DEFAULTS: dict[str, Any] = {
 }
 
 
-#: Fields added after runs were published, with the value that reproduces a run saved without them.
-ADDED_FIELDS: dict[str, Any] = {
-    "task": "mywayhome",
-    "normalize_features": False,
-    "feature_reduction": None,
-    "normalize_reward": None,
-    "episodic_novelty": None,
-    "total_reward_clip": None,
-    "share_features": False,
-    "timeout_as_terminal": False,
-    "adam_eps": None,
-    "wrapper_kwargs": {},
-    "vec_env": "dummy",
-    "curiosity_in_background": False,
-    "lifelong_novelty": False,
-    "frame_stack": 1,
-    "center_reward": False,
-    "sil_updates": 0,
-}
-
-#: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
-#: module learning rate, eq. 6 as printed, SB3's bootstrapped timeouts), where the defaults are what measured
-#: best on this project's machine (docs/results.md).
-PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {
-        "curiosity_learning_rate": 1e-4,
-        "normalize_features": False,
-        "feature_reduction": None,
-        "normalize_reward": None,
-        "center_reward": False,
-        "episodic_novelty": None,
-        "total_reward_clip": None,
-        "timeout_as_terminal": False,
-        "adam_eps": None,
-        "learning_rate": 1e-4,
-        "share_features": True,
-        "sil_updates": 0,
-    },
-}
-
-
-def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
-    """The fields a preset sets, for a run of ``method`` (a run without curiosity takes no module field).
-
-    :param name: one of :data:`PRESETS`
-    :param method: the run's method
-    :raises ValueError: naming the presets
-    """
-    if name not in PRESETS:
-        raise ValueError(f"unknown preset {name!r}; valid: {', '.join(PRESETS)}")
-    values = dict(PRESETS[name])
-    if _choice(method, METHODS, "method") == "none":
-        values = {key: value for key, value in values.items() if key not in CURIOSITY_FIELDS}
-    return values
-
-
 def _neutral_values(name: str) -> list[Any]:
     """Values of a curiosity field that a run without curiosity may hold: today's default, the paper's, and
     the value of runs saved before the field existed."""
@@ -558,16 +406,3 @@ def _neutral_values(name: str) -> list[Any]:
         if name in source:
             values.append(source[name])
     return values
-
-
-def distinguishing_labels(configs: Sequence[TrainConfig]) -> list[str]:
-    """Labels for runs shown together: each names only the hyper-parameters whose values differ among these
-    runs, so a study whose runs all share ``n_envs=2`` reads ``AR4E``, while two learning rates stay apart.
-
-    :param configs: the runs' configs
-    :return: one label per config
-    """
-    resolved = [config.resolved() for config in configs]
-    names = {name for config in configs for name in config.changed_hyperparameters()}
-    varying = {name for name in names if len({json.dumps(getattr(c, name), sort_keys=True) for c in resolved}) > 1}
-    return [config.label(varying) for config in configs]

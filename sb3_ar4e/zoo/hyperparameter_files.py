@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sb3_ar4e.experiments.config import METHODS
+from sb3_ar4e.experiments.fields import METHODS
 
 #: ``hyperparams/<method>/<algo>.yml``: AR4E, the ICM baseline, or no curiosity (the paper's A3C row), as in ``train``.
 HYPERPARAMS_METHODS: tuple[str, ...] = METHODS

@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 
 from sb3_ar4e.experiments import ConfigMismatchError, TrainConfig
-from sb3_ar4e.experiments.config import distinguishing_labels, preset_values
+from sb3_ar4e.experiments.labels import distinguishing_labels
+from sb3_ar4e.experiments.presets import preset_values
 from sb3_ar4e.experiments.run_dir import RunDirError, read_run_config, write_run_config
 
 
@@ -108,7 +109,7 @@ def test_distinguishing_labels_name_only_what_differs_among_the_runs():
 
 
 def test_the_paper_preset_restores_the_papers_values_and_leaves_a_run_without_curiosity_alone():
-    from sb3_ar4e.experiments.config import PRESETS, preset_values
+    from sb3_ar4e.experiments.presets import PRESETS, preset_values
 
     paper = TrainConfig(**preset_values("paper"))
     assert paper.curiosity_learning_rate == 1e-4 and paper.learning_rate == 1e-4
@@ -130,7 +131,7 @@ def test_remedy_fields_are_checked_and_refused_without_curiosity():
 
 
 def test_a_config_saved_before_the_remedy_fields_reads_back_as_it_was_trained(tmp_path):
-    from sb3_ar4e.experiments.config import ADDED_FIELDS
+    from sb3_ar4e.experiments.presets import ADDED_FIELDS
 
     old = {k: v for k, v in TrainConfig(method="ar4e", setting="sparse").to_dict().items() if k not in ADDED_FIELDS}
     config = TrainConfig.from_saved(old)

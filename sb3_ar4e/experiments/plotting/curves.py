@@ -14,8 +14,8 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import EngFormatter, MaxNLocator
 
 from sb3_ar4e.envs import SETTINGS
-from sb3_ar4e.experiments.config import distinguishing_labels
 from sb3_ar4e.experiments.episodes import read_episodes
+from sb3_ar4e.experiments.labels import distinguishing_labels
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config
 
 #: Line colours of the methods; other labels take the next colours of matplotlib's cycle.

@@ -10,7 +10,8 @@ from typing import Any
 from sb3_ar4e.curiosity import LOSS_ROWS
 from sb3_ar4e.envs import SETTINGS
 from sb3_ar4e.experiments.cli import _assignment, config_overrides
-from sb3_ar4e.experiments.config import ALGORITHMS, DEFAULT_LOSSES, METHODS, TrainConfig
+from sb3_ar4e.experiments.config import TrainConfig
+from sb3_ar4e.experiments.fields import ALGORITHMS, DEFAULT_LOSSES, METHODS
 from sb3_ar4e.experiments.plotting import PLOT_KINDS
 from sb3_ar4e.experiments.study.grid import build_grid, parse_list, parse_seeds
 from sb3_ar4e.experiments.study.spec import DEFAULT_REPORT_INTERVAL, StudyError, StudyPaths, StudySpec, read_spec

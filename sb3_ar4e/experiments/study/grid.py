@@ -7,7 +7,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from sb3_ar4e.envs import normalize_setting
-from sb3_ar4e.experiments.config import DEFAULT_LOSSES, TrainConfig, canonical_loss_row
+from sb3_ar4e.experiments.config import TrainConfig
+from sb3_ar4e.experiments.fields import DEFAULT_LOSSES, canonical_loss_row
 
 
 def _unique(values: Sequence[str]) -> list[str]:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from sb3_ar4e.atomic import write_atomic
-from sb3_ar4e.experiments.config import distinguishing_labels
+from sb3_ar4e.experiments.labels import distinguishing_labels
 from sb3_ar4e.experiments.plotting import plot_runs
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config
 from sb3_ar4e.experiments.study.runner import TrialOutcome, read_outcomes

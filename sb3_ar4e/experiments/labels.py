@@ -1,0 +1,54 @@
+"""The names of runs in plots and reports: the method, its variants, and the hyper-parameters a run changes."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
+
+from sb3_ar4e.experiments.fields import DEFAULT_LOSSES
+
+if TYPE_CHECKING:  # config imports this module; a label needs only a config's attributes and methods
+    from sb3_ar4e.experiments.config import TrainConfig
+
+
+def _short(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else json.dumps(value) if isinstance(value, dict) else str(value)
+
+
+def run_label(config: TrainConfig, hyperparameters: Iterable[str] | None = None) -> str:
+    """The label of :meth:`TrainConfig.label <sb3_ar4e.experiments.config.TrainConfig.label>`.
+
+    :param config: the run's config
+    :param hyperparameters: name only these of the changed hyper-parameters (None: all of them)
+    :return: a label shared by the runs that differ only in seed
+    """
+    algo = {"recurrent_a2c": "A2C", "a2c": "A2C-FF", "ppo": "PPO", "recurrent_ppo": "PPO"}[config.algo]
+    label = {"ar4e": "AR4E", "icm": "ICM", "none": f"{algo} (no curiosity)"}[config.method]
+    if config.curiosity and config.algo != "recurrent_a2c":
+        label += f" / {algo}"
+    if config.losses != DEFAULT_LOSSES:
+        label += f" [{config.losses}]"
+    if config.intrinsic_only:
+        label += ", r_i only"
+    if config.init_from:
+        label += ", fine-tuned"
+    changed = config.changed_hyperparameters()
+    if hyperparameters is not None:
+        changed = {name: value for name, value in changed.items() if name in set(hyperparameters)}
+    if changed:
+        label += " (" + ", ".join(f"{name}={_short(value)}" for name, value in changed.items()) + ")"
+    return label
+
+
+def distinguishing_labels(configs: Sequence[TrainConfig]) -> list[str]:
+    """Labels for runs shown together: each names only the hyper-parameters whose values differ among these
+    runs, so a study whose runs all share ``n_envs=2`` reads ``AR4E``, while two learning rates stay apart.
+
+    :param configs: the runs' configs
+    :return: one label per config
+    """
+    resolved = [config.resolved() for config in configs]
+    names = {name for config in configs for name in config.changed_hyperparameters()}
+    varying = {name for name in names if len({json.dumps(getattr(c, name), sort_keys=True) for c in resolved}) > 1}
+    return [config.label(varying) for config in configs]

@@ -1,0 +1,63 @@
+"""Sets of TrainConfig values besides its defaults: the presets one flag away (``train --preset NAME``), and the
+values that reproduce a run saved before a field existed."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sb3_ar4e.experiments.fields import CURIOSITY_FIELDS, METHODS, canonical_choice
+
+#: Fields added after runs were published, with the value that reproduces a run saved without them.
+ADDED_FIELDS: dict[str, Any] = {
+    "task": "mywayhome",
+    "normalize_features": False,
+    "feature_reduction": None,
+    "normalize_reward": None,
+    "episodic_novelty": None,
+    "total_reward_clip": None,
+    "share_features": False,
+    "timeout_as_terminal": False,
+    "adam_eps": None,
+    "wrapper_kwargs": {},
+    "vec_env": "dummy",
+    "curiosity_in_background": False,
+    "lifelong_novelty": False,
+    "frame_stack": 1,
+    "center_reward": False,
+    "sil_updates": 0,
+}
+
+#: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
+#: module learning rate, eq. 6 as printed, SB3's bootstrapped timeouts), where the defaults are what measured
+#: best on this project's machine (docs/results.md).
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "curiosity_learning_rate": 1e-4,
+        "normalize_features": False,
+        "feature_reduction": None,
+        "normalize_reward": None,
+        "center_reward": False,
+        "episodic_novelty": None,
+        "total_reward_clip": None,
+        "timeout_as_terminal": False,
+        "adam_eps": None,
+        "learning_rate": 1e-4,
+        "share_features": True,
+        "sil_updates": 0,
+    },
+}
+
+
+def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
+    """The fields a preset sets, for a run of ``method`` (a run without curiosity takes no module field).
+
+    :param name: one of :data:`PRESETS`
+    :param method: the run's method
+    :raises ValueError: naming the presets
+    """
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; valid: {', '.join(PRESETS)}")
+    values = dict(PRESETS[name])
+    if canonical_choice(method, METHODS, "method") == "none":
+        values = {key: value for key, value in values.items() if key not in CURIOSITY_FIELDS}
+    return values
