@@ -15,7 +15,10 @@ from typing import Any
 import numpy as np
 import torch as th
 from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
+from sb3_contrib.common.recurrent.type_aliases import RNNStates
+from stable_baselines3.common.utils import obs_as_tensor
 from torch import nn
+from torch.nn import functional as F
 
 #: Name of the head inside the policy, so that its weights are saved and trained with it.
 HEAD_NAME = "extrinsic_value_net"
@@ -83,6 +86,73 @@ def env_major(array: np.ndarray) -> th.Tensor:
     :param array: shape (n_steps, n_envs)
     """
     return th.as_tensor(np.ascontiguousarray(array.T).reshape(-1))
+
+
+def extrinsic_targets(
+    policy: RecurrentActorCriticPolicy,
+    head: nn.Module,
+    rewards: np.ndarray,
+    episode_starts: np.ndarray,
+    last_obs: np.ndarray,
+    last_lstm_states: RNNStates,
+    last_episode_starts: np.ndarray,
+    gamma: float,
+) -> th.Tensor:
+    """n-step returns of a rollout's extrinsic rewards, bootstrapped with the extrinsic value head at the
+    observation after it, in the order of the rollout's batches (:func:`env_major`).
+
+    :param policy: the policy, with ``_latents`` (as
+        :class:`~sb3_ar4e.recurrent_a2c.policies.SharedLstmActorCriticPolicy`)
+    :param head: the policy's extrinsic value head
+    :param rewards: the rollout's extrinsic rewards, shape (n_steps, n_envs)
+    :param episode_starts: the rollout's episode-start flags, shape (n_steps, n_envs)
+    :param last_obs: the observation after the rollout
+    :param last_lstm_states: the LSTM states after the rollout
+    :param last_episode_starts: the episode-start flags of ``last_obs``, shape (n_envs,)
+    :param gamma: discount factor
+    :return: shape (n_steps * n_envs,), on the policy's device
+    """
+    with th.no_grad():
+        _, latent_vf, _ = policy._latents(  # type: ignore[operator]
+            obs_as_tensor(last_obs, policy.device),
+            last_lstm_states.pi,
+            th.tensor(last_episode_starts, dtype=th.float32, device=policy.device),
+        )
+        last_values = head(latent_vf).flatten().cpu().numpy()
+    returns = n_step_returns(rewards, episode_starts, last_episode_starts, last_values, gamma)
+    return env_major(returns).to(policy.device)
+
+
+class ExtrinsicValueFit:
+    """The extrinsic value head's loss on the batches of one rollout, with the values it gave them.
+
+    :param head: the policy's extrinsic value head
+    :param targets: the rollout's targets from :func:`extrinsic_targets`, in the batches' order
+    """
+
+    def __init__(self, head: nn.Module, targets: th.Tensor) -> None:
+        self.head, self.targets = head, targets
+        self.values: list[th.Tensor] = []
+
+    def batch_loss(self, latent_vf: th.Tensor) -> th.Tensor:
+        """The mean squared error of the head on the rollout's next batch.
+
+        :param latent_vf: the critic's latent of the batch, with gradient
+        """
+        # batches are whole env sequences in env order, as the targets
+        batch_values = self.head(latent_vf).flatten()
+        done = sum(len(v) for v in self.values)
+        target = self.targets[done : done + len(batch_values)]
+        loss = F.mse_loss(target, batch_values)
+        self.values.append(batch_values.detach())
+        return loss
+
+    def rollout_values(self, n_envs: int) -> np.ndarray:
+        """:return: the values the head gave the rollout's steps, shape (n_steps, n_envs)
+
+        :param n_envs: envs of the rollout
+        """
+        return th.cat(self.values).reshape(n_envs, -1).T.cpu().numpy()
 
 
 def with_new_extrinsic_value_head(params: dict[str, Any], policy: th.nn.Module) -> dict[str, Any]:

@@ -19,13 +19,14 @@ from torch.nn import functional as F
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
 from sb3_ar4e.recurrent_a2c.extrinsic_value import (
+    ExtrinsicValueFit,
     add_extrinsic_value_head,
-    env_major,
+    extrinsic_targets,
     extrinsic_value_head,
-    n_step_returns,
 )
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
 from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationBuffer, self_imitation_step
+from sb3_ar4e.recurrent_a2c.truncation import bootstrap_truncations
 from sb3_ar4e.recurrent_a2c.validation import check_arguments, check_batch_size, check_self_imitation, check_spaces
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
@@ -270,7 +271,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 self._sil_rewards[n_steps - 1] = [
                     info.get("extrinsic_reward", reward) for info, reward in zip(infos, rewards, strict=True)
                 ]
-            self._bootstrap_truncations(rewards, dones, infos, lstm_states)
+            bootstrap_truncations(self.policy, rewards, dones, infos, lstm_states, self.gamma)
 
             rollout_buffer.add(
                 self._last_obs,  # type: ignore[arg-type]
@@ -298,34 +299,6 @@ class RecurrentA2C(OnPolicyAlgorithm):
         callback.on_rollout_end()
         return True
 
-    def _bootstrap_truncations(
-        self, rewards: np.ndarray, dones: np.ndarray, infos: list[dict[str, Any]], lstm_states: RNNStates
-    ) -> None:
-        """Add ``gamma * V(true last observation)`` to the reward of every time-limit truncation (SB3 does
-        the same for feed-forward policies), reading the value with the LSTM state after the step.
-
-        :param rewards: rewards of the step, changed in place
-        :param dones: episode ends of the step
-        :param infos: infos of the step
-        :param lstm_states: LSTM states after the step
-        """
-        truncated = [
-            idx
-            for idx, done in enumerate(dones)
-            if done and infos[idx].get("terminal_observation") is not None and infos[idx].get("TimeLimit.truncated")
-        ]
-        if not truncated:
-            return
-        terminal_obs = np.stack([infos[idx]["terminal_observation"] for idx in truncated])
-        terminal_states = tuple(state[:, truncated] for state in lstm_states.vf)
-        with th.no_grad():
-            terminal_values = self.policy.predict_values(
-                self.policy.obs_to_tensor(terminal_obs)[0],
-                terminal_states,  # type: ignore[arg-type]
-                th.zeros(len(truncated), device=self.device),
-            )
-        rewards[truncated] += self.gamma * terminal_values.flatten().cpu().numpy()
-
     def train(self) -> None:
         """One gradient step per batch of the rollout (by default the whole of it), each batch replayed as
         its envs' sequences from the LSTM states the rollout started with.
@@ -334,10 +307,21 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self._update_learning_rate(self.policy.optimizer)
 
         totals = {"policy_loss": 0.0, "value_loss": 0.0, "entropy_loss": 0.0, "loss": 0.0, "grad_norm": 0.0}
-        head = extrinsic_value_head(self.policy)
+        head, extrinsic_fit = extrinsic_value_head(self.policy), None
         if head is not None:
+            assert self._sil_rewards is not None and self._last_lstm_states is not None
             totals["extrinsic_value_loss"] = 0.0
-            extrinsic_targets, extrinsic_values = self._extrinsic_targets(head), []
+            targets = extrinsic_targets(
+                self.policy,
+                head,
+                self._sil_rewards,
+                self.rollout_buffer.episode_starts,
+                self._last_obs,  # type: ignore[arg-type]
+                self._last_lstm_states,
+                self._last_episode_starts,  # type: ignore[arg-type]
+                self.gamma,
+            )
+            extrinsic_fit = ExtrinsicValueFit(head, targets)
         n_batches = 0
         for rollout_data in self.rollout_buffer.get(self.batch_size):
             actions = rollout_data.actions
@@ -345,7 +329,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 actions = actions.long().flatten()
 
             extrinsic_value_loss = th.zeros((), device=self.device)
-            if head is None:
+            if extrinsic_fit is None:
                 values, log_prob, entropy = self.policy.evaluate_actions(
                     rollout_data.observations, actions, rollout_data.lstm_states, rollout_data.episode_starts
                 )
@@ -353,12 +337,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 values, log_prob, entropy, latent_vf = self.policy.evaluate_sequences(  # type: ignore[operator]
                     rollout_data.observations, actions, rollout_data.lstm_states, rollout_data.episode_starts
                 )
-                # batches are whole env sequences in env order, as the targets
-                batch_values = head(latent_vf).flatten()
-                done = sum(len(v) for v in extrinsic_values)
-                target = extrinsic_targets[done : done + len(batch_values)]
-                extrinsic_value_loss = F.mse_loss(target, batch_values)
-                extrinsic_values.append(batch_values.detach())
+                extrinsic_value_loss = extrinsic_fit.batch_loss(latent_vf)
             values = values.flatten()
 
             advantages = rollout_data.advantages
@@ -387,7 +366,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 self.rollout_buffer,
                 self._last_episode_starts,  # type: ignore[arg-type]
                 rewards=self._sil_rewards,
-                values=None if head is None else th.cat(extrinsic_values).reshape(self.n_envs, -1).T.cpu().numpy(),
+                values=None if extrinsic_fit is None else extrinsic_fit.rollout_values(self.n_envs),
             )
             if self.num_timesteps >= self.sil_learning_starts:
                 for _ in range(self.sil_updates):
@@ -401,29 +380,6 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.logger.record(f"train/{name}", total / n_batches)
         if hasattr(self.policy, "log_std"):
             self.logger.record("train/std", th.exp(self.policy.log_std).mean().item())
-
-    def _extrinsic_targets(self, head: th.nn.Module) -> th.Tensor:
-        """n-step returns of the rollout's extrinsic rewards, bootstrapped with the extrinsic value head at the
-        observation after it, in the order of the rollout's batches.
-
-        :param head: the policy's extrinsic value head
-        """
-        assert self._sil_rewards is not None and self._last_lstm_states is not None
-        with th.no_grad():
-            _, latent_vf, _ = self.policy._latents(  # type: ignore[operator]
-                obs_as_tensor(self._last_obs, self.device),  # type: ignore[arg-type]
-                self._last_lstm_states.pi,
-                th.tensor(self._last_episode_starts, dtype=th.float32, device=self.device),
-            )
-            last_values = head(latent_vf).flatten().cpu().numpy()
-        returns = n_step_returns(
-            self._sil_rewards,
-            self.rollout_buffer.episode_starts,
-            self._last_episode_starts,  # type: ignore[arg-type]
-            last_values,
-            self.gamma,
-        )
-        return env_major(returns).to(self.device)
 
     def _train_self_imitation(self) -> None:
         """One self-imitation step on sequences drawn by priority; none until a stored step beat its value."""
