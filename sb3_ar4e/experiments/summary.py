@@ -62,7 +62,8 @@ def window_rows(run_dir: str | os.PathLike, window: int = 100_000) -> list[dict[
         raise ValueError(f"window must be a positive number of env steps, got {window}")
     run_dir = Path(run_dir)
     episodes = read_episodes(run_dir / "episodes.csv")
-    cells = cells_per_episode(run_dir / "positions.csv", run_dir / "episodes.csv")
+    # a live run may append an episode between the two reads of episodes.csv: keep the episodes both saw
+    cells = cells_per_episode(run_dir / "positions.csv", run_dir / "episodes.csv")[: len(episodes["step"])]
     scalars = tensorboard_scalars(run_dir)
     last_step = max(
         [int(episodes["step"].max()) if len(episodes["step"]) else 0] + [int(s[-1]) for s, _ in scalars.values()]

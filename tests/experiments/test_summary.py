@@ -1,9 +1,11 @@
 """summary.json: what train() writes at the end of a run, per window of env steps."""
 
 import json
+import shutil
 
 import pytest
 
+from sb3_ar4e.experiments import summary
 from sb3_ar4e.experiments.episodes import read_episodes
 from sb3_ar4e.experiments.summary import window_rows, write_summary
 
@@ -36,3 +38,19 @@ def test_write_summary_rewrites_the_file(trained_run):
     path = write_summary(trained_run, window=60)
     assert json.loads(path.read_text())["window_steps"] == 60
     write_summary(trained_run)
+
+
+def test_an_episode_logged_while_the_summary_reads_is_left_out(trained_run, tmp_path, monkeypatch):
+    run = shutil.copytree(trained_run, tmp_path / "run")
+    episodes_before = len(read_episodes(run / "episodes.csv")["step"])
+    real_cells = summary.cells_per_episode
+
+    def cells_after_one_more_episode(positions_path, episodes_path):
+        with open(episodes_path, "a") as episodes_file:  # a live run ends an episode between the two reads
+            episodes_file.write("120,-0.21,30,0,0.5,0,1.0\n")
+        return real_cells(positions_path, episodes_path)
+
+    monkeypatch.setattr(summary, "cells_per_episode", cells_after_one_more_episode)
+    (row,) = summary.window_rows(run)
+    assert row["episodes"] == episodes_before
+    assert row["cells_per_episode"] >= 1
