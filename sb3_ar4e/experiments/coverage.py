@@ -42,7 +42,9 @@ def visited_cells(
 
 
 def cells_per_episode(
-    positions_path: str | os.PathLike, episodes_path: str | os.PathLike, cell_size: float = DEFAULT_CELL_SIZE
+    positions_path: str | os.PathLike,
+    episodes: str | os.PathLike | dict[str, np.ndarray],
+    cell_size: float = DEFAULT_CELL_SIZE,
 ) -> np.ndarray:
     """Distinct map cells each finished episode visited, in the order of the per-episode CSV.
 
@@ -50,13 +52,15 @@ def cells_per_episode(
     later; samples after an env's last finished episode are left out.
 
     :param positions_path: a run's ``positions.csv``
-    :param episodes_path: the same run's ``episodes.csv``
+    :param episodes: the same run's ``episodes.csv``, or its ``step`` and ``env`` columns already read (so that
+        a caller reading the file for more gets counts for exactly the episodes it read)
     :param cell_size: side of a cell in map units; must be positive
     :return: int64 array, one count per episode
     """
     _cells(np.zeros(0), np.zeros(0), cell_size)  # checks cell_size before any file is read
     positions = read_positions(positions_path)
-    episodes = read_csv_columns(episodes_path, ("step", "env"))
+    if not isinstance(episodes, dict):
+        episodes = read_csv_columns(episodes, ("step", "env"))
     counts = np.zeros(len(episodes["step"]), dtype=np.int64)
     for env in np.unique(episodes["env"]):
         rows = np.flatnonzero(episodes["env"] == env)  # this env's episodes, in end order

@@ -13,7 +13,7 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 
 from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.experiments.coverage import cells_per_episode
-from sb3_ar4e.experiments.episodes import read_episodes
+from sb3_ar4e.experiments.episodes import EPISODE_COLUMNS, read_csv_columns, read_episodes
 
 SUMMARY_FILE = "summary.json"
 #: TensorBoard scalars averaged per window (prefix match: every action's share and r_i).
@@ -61,9 +61,9 @@ def window_rows(run_dir: str | os.PathLike, window: int = 100_000) -> list[dict[
     if window < 1:
         raise ValueError(f"window must be a positive number of env steps, got {window}")
     run_dir = Path(run_dir)
-    episodes = read_episodes(run_dir / "episodes.csv")
-    # a live run may append an episode between the two reads of episodes.csv: keep the episodes both saw
-    cells = cells_per_episode(run_dir / "positions.csv", run_dir / "episodes.csv")[: len(episodes["step"])]
+    # one read of episodes.csv for both, so an episode a live run logs meanwhile is in neither
+    episodes = read_csv_columns(run_dir / "episodes.csv", EPISODE_COLUMNS[:5] + ("env",))
+    cells = cells_per_episode(run_dir / "positions.csv", episodes)
     scalars = tensorboard_scalars(run_dir)
     last_step = max(
         [int(episodes["step"].max()) if len(episodes["step"]) else 0] + [int(s[-1]) for s, _ in scalars.values()]

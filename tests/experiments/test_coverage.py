@@ -42,3 +42,5 @@ def test_cells_per_episode_splits_samples_at_each_envs_episode_ends(positions_cs
     # env 1 at step 0: cell (0,0); env 0 steps 0-4: (0,0) and (1,0); env 0 step 8: (1,0)
     np.testing.assert_array_equal(cells_per_episode(positions_csv, episodes), [1, 2, 1])
     np.testing.assert_array_equal(cells_per_episode(positions_csv, episodes, cell_size=1000), [1, 1, 1])
+    columns = {"step": np.array([0.0, 4.0, 8.0]), "env": np.array([1.0, 0.0, 0.0])}  # the same, already read
+    np.testing.assert_array_equal(cells_per_episode(positions_csv, columns), [1, 2, 1])

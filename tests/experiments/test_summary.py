@@ -45,10 +45,10 @@ def test_an_episode_logged_while_the_summary_reads_is_left_out(trained_run, tmp_
     episodes_before = len(read_episodes(run / "episodes.csv")["step"])
     real_cells = summary.cells_per_episode
 
-    def cells_after_one_more_episode(positions_path, episodes_path):
-        with open(episodes_path, "a") as episodes_file:  # a live run ends an episode between the two reads
+    def cells_after_one_more_episode(positions_path, episodes):
+        with open(run / "episodes.csv", "a") as episodes_file:  # a live run ends an episode as the summary reads
             episodes_file.write("120,-0.21,30,0,0.5,0,1.0\n")
-        return real_cells(positions_path, episodes_path)
+        return real_cells(positions_path, episodes)
 
     monkeypatch.setattr(summary, "cells_per_episode", cells_after_one_more_episode)
     (row,) = summary.window_rows(run)
