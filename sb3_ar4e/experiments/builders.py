@@ -175,6 +175,8 @@ def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
         kwargs["batch_size"] = config.n_steps * config.n_envs
     if config.algo == "recurrent_a2c":
         kwargs["sil_updates"] = config.sil_updates
+        if config.sil_updates:
+            kwargs["sil_reward"] = config.sil_reward
     kwargs.update(config.algo_kwargs)
     kwargs["policy_kwargs"] = {**policy_kwargs, **kwargs.get("policy_kwargs", {})}
     return kwargs

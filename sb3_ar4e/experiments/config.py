@@ -24,6 +24,7 @@ from sb3_ar4e.experiments.fields import (
 )
 from sb3_ar4e.experiments.labels import run_label
 from sb3_ar4e.experiments.presets import ADDED_FIELDS, PRESETS
+from sb3_ar4e.recurrent_a2c.validation import SELF_IMITATION_REWARDS
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
 #: reference implementation (beta 0.2, eta 0.01).
@@ -139,6 +140,10 @@ class TrainConfig:
     :param lstm_hidden_size: LSTM units of the recurrent policies (paper: 256)
     :param sil_updates: self-imitation steps per rollout of ``RecurrentA2C`` (Oh et al., 2018: replay past steps
         whose return beat the value); 0, the paper's agent, is off. Needs ``algo="recurrent_a2c"``
+    :param sil_reward: what self-imitation imitates: ``"total"`` (the SIL paper's), returns of r_e + r_i;
+        ``"extrinsic"``, returns of r_e alone against a value head of r_e, so that only reaching the goal is
+        replayed (with curiosity from scratch it is what learned dense MyWayHome, docs/results.md). Needs
+        ``sil_updates > 0``
     :param algo_kwargs: further keyword arguments of the algorithm class (e.g. PPO's ``n_epochs``)
     :param env_kwargs: keyword arguments of ``MyWayHomeEnv`` (defaults: action repeat 4, 2100-tic episodes)
     :param frame_stack: observations are the last this many frames, as channels (SB3's ``VecFrameStack``), for
@@ -198,6 +203,7 @@ class TrainConfig:
     adam_eps: float | None = 1e-8
     lstm_hidden_size: int = 256
     sil_updates: int = 0
+    sil_reward: str = "total"
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     frame_stack: int = 1
@@ -220,6 +226,10 @@ class TrainConfig:
         self.losses = canonical_loss_row(self.losses)
         if self.sil_updates and self.algo != "recurrent_a2c":
             raise ValueError(f"sil_updates (self-imitation) is a RecurrentA2C option; got algo={self.algo!r}")
+        if self.sil_reward not in SELF_IMITATION_REWARDS:
+            raise ValueError(f"sil_reward must be one of {SELF_IMITATION_REWARDS}, got {self.sil_reward!r}")
+        if self.sil_reward != "total" and not self.sil_updates:
+            raise ValueError(f"sil_reward={self.sil_reward!r} picks what self-imitation replays: set sil_updates > 0")
         if self.share_features and self.method != "ar4e":
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
         if self.lifelong_novelty and self.episodic_novelty is None:

@@ -25,6 +25,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "frame_stack": 1,
     "center_reward": False,
     "sil_updates": 0,
+    "sil_reward": "total",
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its

@@ -41,3 +41,19 @@ def test_self_imitation_reaches_recurrent_a2c_and_is_refused_for_other_algorithm
     # a run saved before the field existed had no self-imitation
     saved = {k: v for k, v in TrainConfig().to_dict().items() if k != "sil_updates"}
     assert TrainConfig.from_saved(saved).sil_updates == 0
+
+
+def test_sil_reward_reaches_recurrent_a2c_and_needs_self_imitation():
+    from sb3_ar4e.experiments.builders import algorithm_kwargs
+
+    config = TrainConfig(sil_updates=2, sil_reward="extrinsic")
+    assert algorithm_kwargs(config)["sil_reward"] == "extrinsic"
+    assert "sil_reward" not in algorithm_kwargs(TrainConfig())  # no self-imitation, nothing to pick
+    with pytest.raises(ValueError, match=r"sil_reward must be one of \('total', 'extrinsic'\), got 'intrinsic'"):
+        TrainConfig(sil_updates=2, sil_reward="intrinsic")
+    with pytest.raises(
+        ValueError, match=r"sil_reward='extrinsic' picks what self-imitation replays: set sil_updates > 0"
+    ):
+        TrainConfig(sil_reward="extrinsic")
+    saved = {k: v for k, v in TrainConfig(sil_updates=2).to_dict().items() if k != "sil_reward"}
+    assert TrainConfig.from_saved(saved).sil_reward == "total"
