@@ -177,6 +177,8 @@ def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
         kwargs["sil_updates"] = config.sil_updates
         if config.sil_updates:
             kwargs["sil_reward"] = config.sil_reward
+        if config.intrinsic_returns != "episodic":
+            kwargs["intrinsic_returns"] = config.intrinsic_returns
     kwargs.update(config.algo_kwargs)
     kwargs["policy_kwargs"] = {**policy_kwargs, **kwargs.get("policy_kwargs", {})}
     return kwargs

@@ -24,7 +24,7 @@ from sb3_ar4e.experiments.fields import (
 )
 from sb3_ar4e.experiments.labels import run_label
 from sb3_ar4e.experiments.presets import ADDED_FIELDS, PRESETS
-from sb3_ar4e.recurrent_a2c.validation import SELF_IMITATION_REWARDS
+from sb3_ar4e.recurrent_a2c.validation import SELF_IMITATION_REWARDS, check_intrinsic_returns
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
 #: reference implementation (beta 0.2, eta 0.01).
@@ -144,6 +144,9 @@ class TrainConfig:
         ``"extrinsic"``, returns of r_e alone against a value head of r_e, so that only reaching the goal is
         replayed (with curiosity from scratch it is what learned dense MyWayHome, docs/results.md). Needs
         ``sil_updates > 0``
+    :param intrinsic_returns: ``"episodic"`` (A3C's): r_i's return stops at an episode end, so ending at the goal
+        also ends the curiosity reward; ``"continuing"``: it runs on into the next episode, with a value head of
+        r_e beside the critic's of r_i (RND's non-episodic returns). Needs curiosity and ``RecurrentA2C``
     :param algo_kwargs: further keyword arguments of the algorithm class (e.g. PPO's ``n_epochs``)
     :param env_kwargs: keyword arguments of ``MyWayHomeEnv`` (defaults: action repeat 4, 2100-tic episodes)
     :param frame_stack: observations are the last this many frames, as channels (SB3's ``VecFrameStack``), for
@@ -204,6 +207,7 @@ class TrainConfig:
     lstm_hidden_size: int = 256
     sil_updates: int = 0
     sil_reward: str = "total"
+    intrinsic_returns: str = "episodic"
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     frame_stack: int = 1
@@ -228,6 +232,12 @@ class TrainConfig:
             raise ValueError(f"sil_updates (self-imitation) is a RecurrentA2C option; got algo={self.algo!r}")
         if self.sil_reward not in SELF_IMITATION_REWARDS:
             raise ValueError(f"sil_reward must be one of {SELF_IMITATION_REWARDS}, got {self.sil_reward!r}")
+        if self.intrinsic_returns != "episodic" and (self.method == "none" or self.algo != "recurrent_a2c"):
+            raise ValueError(
+                f"intrinsic_returns={self.intrinsic_returns!r} splits r_i from r_e in RecurrentA2C's value: it needs "
+                f"a curiosity method and algo='recurrent_a2c'; got method={self.method!r}, algo={self.algo!r}"
+            )
+        check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
         if self.sil_reward != "total" and not self.sil_updates:
             raise ValueError(f"sil_reward={self.sil_reward!r} picks what self-imitation replays: set sil_updates > 0")
         if self.share_features and self.method != "ar4e":

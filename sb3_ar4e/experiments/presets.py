@@ -26,6 +26,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "center_reward": False,
     "sil_updates": 0,
     "sil_reward": "total",
+    "intrinsic_returns": "episodic",
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its

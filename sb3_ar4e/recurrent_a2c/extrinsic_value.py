@@ -35,7 +35,8 @@ def add_extrinsic_value_head(policy: RecurrentActorCriticPolicy, learning_rate: 
     """
     if not hasattr(policy, "evaluate_sequences"):
         raise ValueError(
-            "sil_reward='extrinsic' needs a value head of r_e on the critic's latent: use RecurrentA2C's own "
+            "sil_reward='extrinsic' and intrinsic_returns='continuing' need a value head of r_e on the critic's "
+            "latent: use RecurrentA2C's own "
             f"'CnnLstmPolicy' or 'MlpLstmPolicy' (or a subclass), not {type(policy).__name__}"
         )
     head = nn.Linear(policy.mlp_extractor.latent_dim_vf, 1).to(policy.device)
@@ -145,7 +146,12 @@ class ExtrinsicValueFit:
         target = self.targets[done : done + len(batch_values)]
         loss = F.mse_loss(target, batch_values)
         self.values.append(batch_values.detach())
+        self._last_advantages = target - batch_values.detach()
         return loss
+
+    def last_batch_advantages(self) -> th.Tensor:
+        """:return: the n-step advantages of r_e of the batch :meth:`batch_loss` last saw, without gradient"""
+        return self._last_advantages
 
     def rollout_values(self, n_envs: int) -> np.ndarray:
         """:return: the values the head gave the rollout's steps, shape (n_steps, n_envs)

@@ -24,10 +24,17 @@ from sb3_ar4e.recurrent_a2c.extrinsic_value import (
     extrinsic_targets,
     extrinsic_value_head,
 )
+from sb3_ar4e.recurrent_a2c.intrinsic_returns import continuing_advantages
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
 from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationBuffer, self_imitation_step
 from sb3_ar4e.recurrent_a2c.truncation import bootstrap_truncations
-from sb3_ar4e.recurrent_a2c.validation import check_arguments, check_batch_size, check_self_imitation, check_spaces
+from sb3_ar4e.recurrent_a2c.validation import (
+    check_arguments,
+    check_batch_size,
+    check_intrinsic_returns,
+    check_self_imitation,
+    check_spaces,
+)
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
 
@@ -57,7 +64,10 @@ class RecurrentA2C(OnPolicyAlgorithm):
     (:mod:`~sb3_ar4e.recurrent_a2c.extrinsic_value`), trained with the policy on n-step returns of r_e.
     ``sil_learning_starts`` holds the replay back until that many env steps (the buffer fills from the
     start, as SB3's ``learning_starts``), so that a curious agent learns to leave its start before its own
-    best returns are amplified.
+    best returns are amplified. ``intrinsic_returns="continuing"`` lets the return of r_i run on across
+    episode ends (RND's non-episodic returns, :mod:`~sb3_ar4e.recurrent_a2c.intrinsic_returns`), so that ending
+    an episode at the goal does not also end the curiosity reward the value counted on: the critic then values
+    r_i alone, the extrinsic value head r_e, and the policy follows the sum of their advantages.
 
     :param policy: "CnnLstmPolicy", "MlpLstmPolicy" or a ``RecurrentActorCriticPolicy`` subclass
     :param env: the environment to learn from (if registered in Gym, can be str)
@@ -83,6 +93,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
         compared with a value head of that reward alone
     :param sil_learning_starts: env steps (``num_timesteps``) before the first self-imitation step; 0 (the
         SIL paper's): from the first rollout
+    :param intrinsic_returns: ``"episodic"`` (default, A3C's): one critic of r_e + r_i, cut at episode ends;
+        ``"continuing"``: the critic's return of r_i runs across episode ends and a value head of r_e is cut
+        there (r_e from ``info["extrinsic_reward"]``; with self-imitation, needs ``sil_reward="extrinsic"``)
     :param use_sde: use generalised State Dependent Exploration (Box actions)
     :param sde_sample_freq: sample a new gSDE noise matrix every n steps (-1: once per rollout)
     :param rollout_buffer_class: a :class:`RecurrentSequenceRolloutBuffer` subclass (None: that class)
@@ -124,6 +137,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         sil_beta: float = 0.1,
         sil_reward: str = "total",
         sil_learning_starts: int = 0,
+        intrinsic_returns: str = "episodic",
         use_sde: bool = False,
         sde_sample_freq: int = -1,
         rollout_buffer_class: type[RecurrentSequenceRolloutBuffer] | None = None,
@@ -169,7 +183,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self.sil_updates, self.sil_batch_size, self.sil_buffer_size = sil_updates, sil_batch_size, sil_buffer_size
         self.sil_value_coef, self.sil_alpha, self.sil_beta = sil_value_coef, sil_alpha, sil_beta
         self.sil_reward, self.sil_learning_starts = sil_reward, sil_learning_starts
-        self._sil_rewards: np.ndarray | None = None
+        self.intrinsic_returns = intrinsic_returns
+        self._extrinsic_rewards: np.ndarray | None = None  # r_e of the rollout, for the extrinsic value head
         self.self_imitation: SelfImitationBuffer | None = None
         self._last_lstm_states: RNNStates | None = None
         if _init_setup_model:
@@ -187,6 +202,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.sil_reward,
             self.sil_learning_starts,
         )
+        check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
         super()._setup_model()
         lstm = self.policy.lstm_actor
         state_shape = (lstm.num_layers, self.n_envs, lstm.hidden_size)
@@ -209,9 +225,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 beta=self.sil_beta,
                 seed=self.seed,
             )
-            if self.sil_reward == "extrinsic":
-                self._sil_rewards = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
-                add_extrinsic_value_head(self.policy, self.lr_schedule(1))
+        if (self.sil_updates > 0 and self.sil_reward == "extrinsic") or self.intrinsic_returns == "continuing":
+            self._extrinsic_rewards = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
+            add_extrinsic_value_head(self.policy, self.lr_schedule(1))
 
     def collect_rollouts(
         self,
@@ -267,11 +283,15 @@ class RecurrentA2C(OnPolicyAlgorithm):
             if isinstance(self.action_space, spaces.Discrete):
                 actions = actions.reshape(-1, 1)
 
-            if self._sil_rewards is not None:  # before the truncation bootstrap adds a value to rewards
-                self._sil_rewards[n_steps - 1] = [
+            if self._extrinsic_rewards is not None:  # before the truncation bootstrap adds a value to rewards
+                self._extrinsic_rewards[n_steps - 1] = [
                     info.get("extrinsic_reward", reward) for info, reward in zip(infos, rewards, strict=True)
                 ]
-            bootstrap_truncations(self.policy, rewards, dones, infos, lstm_states, self.gamma)
+            if self.intrinsic_returns == "continuing":
+                # the critic's reward is r_i alone, whose stream an episode end does not stop
+                rewards = rewards - self._extrinsic_rewards[n_steps - 1]  # type: ignore[index]
+            else:
+                bootstrap_truncations(self.policy, rewards, dones, infos, lstm_states, self.gamma)
 
             rollout_buffer.add(
                 self._last_obs,  # type: ignore[arg-type]
@@ -294,6 +314,14 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 episode_starts,
             )
         rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
+        if self.intrinsic_returns == "continuing":
+            rollout_buffer.advantages, rollout_buffer.returns = continuing_advantages(
+                rollout_buffer.rewards,
+                rollout_buffer.values,
+                values.cpu().numpy().flatten(),
+                self.gamma,
+                self.gae_lambda,
+            )
 
         callback.update_locals(locals())
         callback.on_rollout_end()
@@ -309,12 +337,12 @@ class RecurrentA2C(OnPolicyAlgorithm):
         totals = {"policy_loss": 0.0, "value_loss": 0.0, "entropy_loss": 0.0, "loss": 0.0, "grad_norm": 0.0}
         head, extrinsic_fit = extrinsic_value_head(self.policy), None
         if head is not None:
-            assert self._sil_rewards is not None and self._last_lstm_states is not None
+            assert self._extrinsic_rewards is not None and self._last_lstm_states is not None
             totals["extrinsic_value_loss"] = 0.0
             targets = extrinsic_targets(
                 self.policy,
                 head,
-                self._sil_rewards,
+                self._extrinsic_rewards,
                 self.rollout_buffer.episode_starts,
                 self._last_obs,  # type: ignore[arg-type]
                 self._last_lstm_states,
@@ -341,6 +369,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
             values = values.flatten()
 
             advantages = rollout_data.advantages
+            if self.intrinsic_returns == "continuing":
+                assert extrinsic_fit is not None
+                advantages = advantages + extrinsic_fit.last_batch_advantages()
             if self.normalize_advantage:
                 advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
 
@@ -365,8 +396,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.self_imitation.add_rollout(
                 self.rollout_buffer,
                 self._last_episode_starts,  # type: ignore[arg-type]
-                rewards=self._sil_rewards,
-                values=None if extrinsic_fit is None else extrinsic_fit.rollout_values(self.n_envs),
+                rewards=self._extrinsic_rewards if self.sil_reward == "extrinsic" else None,
+                values=None if self.sil_reward != "extrinsic" else extrinsic_fit.rollout_values(self.n_envs),  # type: ignore[union-attr]
             )
             if self.num_timesteps >= self.sil_learning_starts:
                 for _ in range(self.sil_updates):
@@ -425,4 +456,4 @@ class RecurrentA2C(OnPolicyAlgorithm):
 
     def _excluded_save_params(self) -> list[str]:
         # tensors, not pickled: a loaded model starts from zero LSTM states (_setup_model), as RecurrentPPO
-        return [*super()._excluded_save_params(), "_last_lstm_states", "self_imitation", "_sil_rewards"]
+        return [*super()._excluded_save_params(), "_last_lstm_states", "self_imitation", "_extrinsic_rewards"]

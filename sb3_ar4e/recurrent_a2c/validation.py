@@ -8,6 +8,7 @@ from gymnasium import spaces
 from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer, whole_sequence_batch_sizes
+from sb3_ar4e.recurrent_a2c.intrinsic_returns import INTRINSIC_RETURNS
 
 SUPPORTED_OBSERVATION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
 SUPPORTED_ACTION_SPACES = (spaces.Box, spaces.Discrete, spaces.MultiDiscrete, spaces.MultiBinary)
@@ -68,6 +69,26 @@ def check_batch_size(batch_size: int | None, n_steps: int, n_envs: int) -> None:
 
 #: What self-imitation's returns are of: the reward the policy trains on, or the env's own.
 SELF_IMITATION_REWARDS: tuple[str, ...] = ("total", "extrinsic")
+
+
+def check_intrinsic_returns(intrinsic_returns: str, sil_updates: int, sil_reward: str) -> None:
+    """Raise a ValueError for an unknown kind of intrinsic return, or continuing returns with self-imitation of
+    the total return (whose value, the critic's, would then be of r_i alone).
+
+    :param intrinsic_returns: one of :data:`~sb3_ar4e.recurrent_a2c.intrinsic_returns.INTRINSIC_RETURNS`
+    :param sil_updates: self-imitation gradient steps per rollout
+    :param sil_reward: what self-imitation's returns are of
+    """
+    if intrinsic_returns not in INTRINSIC_RETURNS:
+        raise ValueError(
+            f"RecurrentA2C's intrinsic_returns must be one of {INTRINSIC_RETURNS}, got {intrinsic_returns!r}"
+        )
+    if intrinsic_returns == "continuing" and sil_updates > 0 and sil_reward != "extrinsic":
+        raise ValueError(
+            "RecurrentA2C's intrinsic_returns='continuing' makes the critic a value of r_i alone, which "
+            f"self-imitation of sil_reward={sil_reward!r} cannot compare its returns with: use "
+            "sil_reward='extrinsic'"
+        )
 
 
 def _check_count(name: str, value: int, meaning: str) -> None:

@@ -57,3 +57,19 @@ def test_sil_reward_reaches_recurrent_a2c_and_needs_self_imitation():
         TrainConfig(sil_reward="extrinsic")
     saved = {k: v for k, v in TrainConfig(sil_updates=2).to_dict().items() if k != "sil_reward"}
     assert TrainConfig.from_saved(saved).sil_reward == "total"
+
+
+def test_continuing_intrinsic_returns_reach_recurrent_a2c_and_need_curiosity():
+    from sb3_ar4e.experiments.builders import algorithm_kwargs
+
+    config = TrainConfig(intrinsic_returns="continuing", sil_updates=2, sil_reward="extrinsic")
+    assert algorithm_kwargs(config)["intrinsic_returns"] == "continuing"
+    assert "intrinsic_returns" not in algorithm_kwargs(TrainConfig())
+    with pytest.raises(ValueError, match=r"needs a curiosity method and algo='recurrent_a2c'; got method='none'"):
+        TrainConfig(method="none", intrinsic_returns="continuing")
+    with pytest.raises(ValueError, match=r"got method='ar4e', algo='ppo'"):
+        TrainConfig(algo="ppo", intrinsic_returns="continuing")
+    with pytest.raises(ValueError, match=r"use sil_reward='extrinsic'"):
+        TrainConfig(intrinsic_returns="continuing", sil_updates=2)
+    saved = {k: v for k, v in TrainConfig().to_dict().items() if k != "intrinsic_returns"}
+    assert TrainConfig.from_saved(saved).intrinsic_returns == "episodic"

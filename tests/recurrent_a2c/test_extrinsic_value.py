@@ -114,7 +114,10 @@ def test_a_policy_saved_without_the_head_loads_into_one_with_a_new_head(make_vec
 def test_a_policy_without_the_critic_latent_is_refused(make_vec_env) -> None:
     from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
-    with pytest.raises(ValueError, match=r"sil_reward='extrinsic' needs .*not RecurrentActorCriticPolicy"):
+    with pytest.raises(
+        ValueError,
+        match=r"sil_reward='extrinsic' and intrinsic_returns='continuing' need .*not RecurrentActorCriticPolicy",
+    ):
         RecurrentA2C(
             RecurrentActorCriticPolicy, make_vec_env(CueMemoryEnv), n_steps=4, sil_updates=1, sil_reward="extrinsic"
         )

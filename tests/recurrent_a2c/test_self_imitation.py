@@ -111,10 +111,10 @@ def test_extrinsic_self_imitation_takes_the_returns_of_the_envs_own_reward(make_
     for _ in range(2):  # steps 0-5: the first rollout's episode (steps 0-4) has ended
         collect_rollout(model)
         if sil_reward == "total":
-            assert model._sil_rewards is None
+            assert model._extrinsic_rewards is None
         else:
-            np.testing.assert_array_equal(model.rollout_buffer.rewards - model._sil_rewards, 0.5)
-        buffer.add_rollout(model.rollout_buffer, model._last_episode_starts, rewards=model._sil_rewards)
+            np.testing.assert_array_equal(model.rollout_buffer.rewards - model._extrinsic_rewards, 0.5)
+        buffer.add_rollout(model.rollout_buffer, model._last_episode_starts, rewards=model._extrinsic_rewards)
     rewards = np.array([0.0, 0.0, 0.0, 0.0, 1.0]) + (0.5 if sil_reward == "total" else 0.0)
     expected = discounted_returns(rewards, np.array([False] * 4 + [True]), GAMMA)
     assert len(buffer) == 2  # each env's first sequence
