@@ -109,8 +109,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument(
         "--preset",
         choices=sorted(PRESETS),
-        help="start from a named set of values: paper = the paper's exact setup (see README); --set and the "
-        "options above still apply on top",
+        help="start from a named set of values: paper = the paper's exact setup; sil = the self-imitation "
+        "learner that reached the goal on dense (see README); --set and the options above still apply on top",
     )
     how.add_argument(
         "--set",

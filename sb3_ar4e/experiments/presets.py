@@ -31,7 +31,9 @@ ADDED_FIELDS: dict[str, Any] = {
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
 #: module learning rate, eq. 6 as printed, SB3's bootstrapped timeouts), where the defaults are what measured
-#: best on this project's machine (docs/results.md).
+#: best on this project's machine (docs/results.md). ``sil``: the learner that reached the goal on dense
+#: MyWayHome (docs/results.md, Self-imitation): A3C's rate per env step, bootstrapped timeouts and
+#: self-imitation, of r_e alone with curiosity; it costs 2.4x the time per env step.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {
         "curiosity_learning_rate": 1e-4,
@@ -47,11 +49,21 @@ PRESETS: dict[str, dict[str, Any]] = {
         "share_features": True,
         "sil_updates": 0,
     },
+    "sil": {
+        "learning_rate": 7e-4,
+        "timeout_as_terminal": False,
+        "sil_updates": 2,
+        "sil_reward": "extrinsic",
+    },
 }
+
+# a run without curiosity takes none of these: it has no module, and no r_i to tell r_e from
+_CURIOSITY_ONLY = CURIOSITY_FIELDS | {"sil_reward", "intrinsic_returns"}
 
 
 def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
-    """The fields a preset sets, for a run of ``method`` (a run without curiosity takes no module field).
+    """The fields a preset sets, for a run of ``method`` (a run without curiosity takes no module field, and
+    self-imitates its one reward).
 
     :param name: one of :data:`PRESETS`
     :param method: the run's method
@@ -61,5 +73,5 @@ def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
         raise ValueError(f"unknown preset {name!r}; valid: {', '.join(PRESETS)}")
     values = dict(PRESETS[name])
     if canonical_choice(method, METHODS, "method") == "none":
-        values = {key: value for key, value in values.items() if key not in CURIOSITY_FIELDS}
+        values = {key: value for key, value in values.items() if key not in _CURIOSITY_ONLY}
     return values

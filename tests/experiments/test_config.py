@@ -118,8 +118,19 @@ def test_the_paper_preset_restores_the_papers_values_and_leaves_a_run_without_cu
     none = TrainConfig(method="none", **preset_values("paper", "none"))  # no module field for method none
     assert none.learning_rate == 1e-4
     assert set(PRESETS["paper"]) >= set(preset_values("paper", "none"))
-    with pytest.raises(ValueError, match="valid: paper"):
+    with pytest.raises(ValueError, match="valid: paper, sil"):
         preset_values("fast")
+
+
+def test_the_sil_preset_is_the_dense_learner_and_a_run_without_curiosity_imitates_its_one_reward():
+    from sb3_ar4e.experiments.builders import algorithm_kwargs
+    from sb3_ar4e.experiments.presets import preset_values
+
+    ar4e = algorithm_kwargs(TrainConfig(method="ar4e", **preset_values("sil")))
+    assert (ar4e["learning_rate"], ar4e["sil_updates"], ar4e["sil_reward"]) == (7e-4, 2, "extrinsic")
+    assert not TrainConfig(**preset_values("sil")).timeout_as_terminal
+    none = TrainConfig(method="none", **preset_values("sil", "none"))
+    assert (none.sil_updates, none.sil_reward) == (2, "total")  # the docs' no-curiosity rows
 
 
 def test_remedy_fields_are_checked_and_refused_without_curiosity():
