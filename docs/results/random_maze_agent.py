@@ -30,7 +30,8 @@ def main() -> None:
             while not done:
                 _, _, terminated, truncated, info = env.step(int(rng.integers(env.action_space.n)))
                 length, done = length + 1, terminated or truncated
-            successes.append(bool(info.get("success"))), lengths.append(length)
+            successes.append(bool(info.get("success")))
+            lengths.append(length)
     finally:
         env.close()
     print(

@@ -232,12 +232,12 @@ class TrainConfig:
             raise ValueError(f"sil_updates (self-imitation) is a RecurrentA2C option; got algo={self.algo!r}")
         if self.sil_reward not in SELF_IMITATION_REWARDS:
             raise ValueError(f"sil_reward must be one of {SELF_IMITATION_REWARDS}, got {self.sil_reward!r}")
+        check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
         if self.intrinsic_returns != "episodic" and (self.method == "none" or self.algo != "recurrent_a2c"):
             raise ValueError(
                 f"intrinsic_returns={self.intrinsic_returns!r} splits r_i from r_e in RecurrentA2C's value: it needs "
                 f"a curiosity method and algo='recurrent_a2c'; got method={self.method!r}, algo={self.algo!r}"
             )
-        check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
         if self.sil_reward != "total" and not self.sil_updates:
             raise ValueError(f"sil_reward={self.sil_reward!r} picks what self-imitation replays: set sil_updates > 0")
         if self.share_features and self.method != "ar4e":

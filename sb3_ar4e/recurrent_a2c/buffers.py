@@ -18,6 +18,8 @@ from gymnasium import spaces
 from sb3_contrib.common.recurrent.type_aliases import RNNStates
 from stable_baselines3.common.buffers import RolloutBuffer
 
+from sb3_ar4e.recurrent_a2c.intrinsic_returns import continuing_advantages
+
 
 class RecurrentRolloutSamples(NamedTuple):
     """The whole rollout, flattened env-major: index ``env * n_steps + step``.
@@ -54,7 +56,9 @@ def whole_sequence_batch_sizes(n_steps: int, n_envs: int) -> list[int]:
 class RecurrentSequenceRolloutBuffer(RolloutBuffer):
     """SB3's :class:`RolloutBuffer` plus the LSTM states at the start of the rollout; :meth:`get` yields
     the rollout in order, as one batch of ``n_envs`` sequences of ``buffer_size`` steps or in groups of
-    whole sequences.
+    whole sequences. With ``continuing_returns`` its returns and advantages run through episode ends (each
+    env's steps are one stream, :func:`~sb3_ar4e.recurrent_a2c.intrinsic_returns.continuing_advantages`), for
+    whoever computes them: the algorithm, or a callback that changed the rewards.
 
     :param buffer_size: steps per env in a rollout (``n_steps``)
     :param observation_space: observation space (not a ``Dict``)
@@ -63,6 +67,7 @@ class RecurrentSequenceRolloutBuffer(RolloutBuffer):
     :param gae_lambda: GAE lambda (1.0: n-step returns, as A3C)
     :param gamma: discount factor
     :param n_envs: number of parallel envs (the number of sequences)
+    :param continuing_returns: do not cut returns at episode ends (``RecurrentA2C(intrinsic_returns="continuing")``)
     """
 
     initial_lstm_states: RNNStates | None
@@ -76,7 +81,9 @@ class RecurrentSequenceRolloutBuffer(RolloutBuffer):
         gae_lambda: float = 1.0,
         gamma: float = 0.99,
         n_envs: int = 1,
+        continuing_returns: bool = False,
     ) -> None:
+        self.continuing_returns = continuing_returns
         if isinstance(observation_space, spaces.Dict):
             raise ValueError(f"{type(self).__name__} does not support Dict observation spaces")
         super().__init__(
@@ -86,6 +93,19 @@ class RecurrentSequenceRolloutBuffer(RolloutBuffer):
     def reset(self) -> None:
         self.initial_lstm_states = None
         super().reset()
+
+    def compute_returns_and_advantage(self, last_values: th.Tensor, dones: np.ndarray) -> None:
+        """GAE advantages and TD(lambda) returns of the rollout, cut at episode ends unless ``continuing_returns``.
+
+        :param last_values: values of the observations after the rollout
+        :param dones: whether each env's last step ended its episode
+        """
+        if not self.continuing_returns:
+            super().compute_returns_and_advantage(last_values, dones)
+            return
+        self.advantages, self.returns = continuing_advantages(
+            self.rewards, self.values, last_values.clone().cpu().numpy().flatten(), self.gamma, self.gae_lambda
+        )
 
     def add(  # type: ignore[override]
         self,

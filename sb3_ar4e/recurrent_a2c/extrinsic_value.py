@@ -1,4 +1,5 @@
-"""A value head of the extrinsic reward alone, for self-imitation of the env's own returns.
+"""A value head of the extrinsic reward alone, for self-imitation of the env's own returns and for continuing
+intrinsic returns (:mod:`~sb3_ar4e.recurrent_a2c.intrinsic_returns`), where it is the policy's value of r_e.
 
 With curiosity the policy's critic estimates the return of r_e + r_i. Self-imitation of the extrinsic return
 (``RecurrentA2C(sil_reward="extrinsic")``) must compare that return with a value of r_e alone: against the
@@ -134,6 +135,7 @@ class ExtrinsicValueFit:
     def __init__(self, head: nn.Module, targets: th.Tensor) -> None:
         self.head, self.targets = head, targets
         self.values: list[th.Tensor] = []
+        self._last_advantages: th.Tensor | None = None
 
     def batch_loss(self, latent_vf: th.Tensor) -> th.Tensor:
         """The mean squared error of the head on the rollout's next batch.
@@ -151,6 +153,7 @@ class ExtrinsicValueFit:
 
     def last_batch_advantages(self) -> th.Tensor:
         """:return: the n-step advantages of r_e of the batch :meth:`batch_loss` last saw, without gradient"""
+        assert self._last_advantages is not None, "batch_loss has not seen a batch yet"
         return self._last_advantages
 
     def rollout_values(self, n_envs: int) -> np.ndarray:

@@ -24,7 +24,6 @@ from sb3_ar4e.recurrent_a2c.extrinsic_value import (
     extrinsic_targets,
     extrinsic_value_head,
 )
-from sb3_ar4e.recurrent_a2c.intrinsic_returns import continuing_advantages
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
 from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationBuffer, self_imitation_step
 from sb3_ar4e.recurrent_a2c.truncation import bootstrap_truncations
@@ -203,6 +202,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.sil_learning_starts,
         )
         check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
+        if self.intrinsic_returns == "continuing":
+            # in the buffer, so that a callback recomputing the returns (AR4ECallback's deferred r_i) keeps them
+            self.rollout_buffer_kwargs = {**self.rollout_buffer_kwargs, "continuing_returns": True}
         super()._setup_model()
         lstm = self.policy.lstm_actor
         state_shape = (lstm.num_layers, self.n_envs, lstm.hidden_size)
@@ -314,14 +316,6 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 episode_starts,
             )
         rollout_buffer.compute_returns_and_advantage(last_values=values, dones=dones)
-        if self.intrinsic_returns == "continuing":
-            rollout_buffer.advantages, rollout_buffer.returns = continuing_advantages(
-                rollout_buffer.rewards,
-                rollout_buffer.values,
-                values.cpu().numpy().flatten(),
-                self.gamma,
-                self.gae_lambda,
-            )
 
         callback.update_locals(locals())
         callback.on_rollout_end()
@@ -396,8 +390,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.self_imitation.add_rollout(
                 self.rollout_buffer,
                 self._last_episode_starts,  # type: ignore[arg-type]
-                rewards=self._extrinsic_rewards if self.sil_reward == "extrinsic" else None,
-                values=None if self.sil_reward != "extrinsic" else extrinsic_fit.rollout_values(self.n_envs),  # type: ignore[union-attr]
+                # both None unless sil_reward="extrinsic" (continuing returns refuse "total")
+                rewards=self._extrinsic_rewards,
+                values=None if extrinsic_fit is None else extrinsic_fit.rollout_values(self.n_envs),
             )
             if self.num_timesteps >= self.sil_learning_starts:
                 for _ in range(self.sil_updates):

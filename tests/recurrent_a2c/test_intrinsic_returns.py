@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_ar4e import RecurrentA2C
 from sb3_ar4e.recurrent_a2c.extrinsic_value import extrinsic_value_head
@@ -59,6 +60,35 @@ def test_the_critic_learns_the_unbroken_stream_of_r_i_and_the_head_r_e(make_vec_
     # every episode ends after one step: cut there, r_i would be worth 0.5 and r_e + r_i 1.5
     assert critic == pytest.approx(0.5 / (1 - 0.5), abs=0.15)
     assert extrinsic == pytest.approx(1.0, abs=0.1)
+
+
+class RecomputeReturns(BaseCallback):
+    """Recomputes the buffer's returns at each rollout end, as AR4ECallback does once it has paid deferred r_i."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.returns_before: list[np.ndarray] = []
+        self.returns_after: list[np.ndarray] = []
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        buffer = self.model.rollout_buffer
+        self.returns_before.append(buffer.returns.copy())
+        buffer.compute_returns_and_advantage(last_values=self.locals["values"], dones=self.locals["dones"])
+        self.returns_after.append(buffer.returns.copy())
+
+
+def test_returns_recomputed_by_a_callback_stay_continuing(make_vec_env) -> None:
+    model = one_step_model(make_vec_env)
+    assert model.rollout_buffer.continuing_returns
+    callback = RecomputeReturns()
+    model.learn(3 * 2 * 3, callback=callback)
+    for before, after in zip(callback.returns_before, callback.returns_after, strict=True):
+        np.testing.assert_allclose(after, before)
+    # every step ends an episode, so cut returns would be the reward alone
+    assert not np.allclose(callback.returns_after[-1], model.rollout_buffer.rewards)
 
 
 class ActionPaysEnv(gym.Env):
