@@ -5,7 +5,8 @@ With curiosity the policy's critic estimates the return of r_e + r_i. Self-imita
 (``RecurrentA2C(sil_reward="extrinsic")``) must compare that return with a value of r_e alone: against the
 critic's, the intrinsic part of the value decides which failing steps look better than expected. This head
 sits on the critic's latent (the LSTM output), is trained with the policy on n-step returns of r_e, and is
-saved with it.
+saved with it. At a time-limit truncation r_e takes the head's own bootstrap value, as the critic's reward takes
+the critic's (:mod:`~sb3_ar4e.recurrent_a2c.truncation`), so self-imitation's returns of r_e carry it too.
 """
 
 from __future__ import annotations

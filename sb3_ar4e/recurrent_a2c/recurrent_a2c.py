@@ -286,13 +286,14 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 actions = actions.reshape(-1, 1)
 
             if self._extrinsic_rewards is not None:  # before the truncation bootstrap adds a value to rewards
-                self._extrinsic_rewards[n_steps - 1] = [
-                    info.get("extrinsic_reward", reward) for info, reward in zip(infos, rewards, strict=True)
-                ]
-            if self.intrinsic_returns == "continuing":
-                # the critic's reward is r_i alone, whose stream an episode end does not stop
-                rewards = rewards - self._extrinsic_rewards[n_steps - 1]  # type: ignore[index]
-            else:
+                extrinsic = np.array([info.get("extrinsic_reward", r) for info, r in zip(infos, rewards, strict=True)])
+                if self.intrinsic_returns == "continuing":
+                    # the critic's reward is r_i alone, whose stream an episode end does not stop
+                    rewards = rewards - extrinsic
+                head = extrinsic_value_head(self.policy)
+                bootstrap_truncations(self.policy, extrinsic, dones, infos, lstm_states, self.gamma, head)
+                self._extrinsic_rewards[n_steps - 1] = extrinsic
+            if self.intrinsic_returns != "continuing":
                 bootstrap_truncations(self.policy, rewards, dones, infos, lstm_states, self.gamma)
 
             rollout_buffer.add(

@@ -1,5 +1,6 @@
 """The value bootstrap of a time-limit truncation, for a recurrent policy: a truncated episode did not end, so
-its last reward takes ``gamma * V(true last observation)`` (SB3 does the same for feed-forward policies)."""
+its last reward takes ``gamma * V(true last observation)`` (SB3 does the same for feed-forward policies), V
+being the critic's or that of a further value head on the critic's latent."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import numpy as np
 import torch as th
 from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 from sb3_contrib.common.recurrent.type_aliases import RNNStates
+from torch import nn
 
 
 def bootstrap_truncations(
@@ -18,6 +20,7 @@ def bootstrap_truncations(
     infos: list[dict[str, Any]],
     lstm_states: RNNStates,
     gamma: float,
+    value_head: nn.Module | None = None,
 ) -> None:
     """Add ``gamma * V(true last observation)`` to the reward of every time-limit truncation of a step,
     reading the value with the LSTM state after the step.
@@ -28,6 +31,8 @@ def bootstrap_truncations(
     :param infos: infos of the step
     :param lstm_states: LSTM states after the step
     :param gamma: discount factor
+    :param value_head: a head on the critic's latent whose value to take (the extrinsic value head, for
+        ``rewards`` of r_e); None: the critic's
     """
     truncated = [
         idx
@@ -38,10 +43,12 @@ def bootstrap_truncations(
         return
     terminal_obs = np.stack([infos[idx]["terminal_observation"] for idx in truncated])
     terminal_states = tuple(state[:, truncated] for state in lstm_states.vf)
+    terminal_obs_tensor = policy.obs_to_tensor(terminal_obs)[0]
+    episode_starts = th.zeros(len(truncated), device=policy.device)
     with th.no_grad():
-        terminal_values = policy.predict_values(
-            policy.obs_to_tensor(terminal_obs)[0],
-            terminal_states,  # type: ignore[arg-type]
-            th.zeros(len(truncated), device=policy.device),
-        )
+        if value_head is None:
+            terminal_values = policy.predict_values(terminal_obs_tensor, terminal_states, episode_starts)  # type: ignore[arg-type]
+        else:
+            _, latent_vf, _ = policy._latents(terminal_obs_tensor, terminal_states, episode_starts)  # type: ignore[operator]
+            terminal_values = value_head(latent_vf)
     rewards[truncated] += gamma * terminal_values.flatten().cpu().numpy()

@@ -1,19 +1,23 @@
 """train() is A2C's update: with the LSTM replaced by the identity, the loss and every gradient equal a
 hand computation of A2C's loss on the same rollout; with ``batch_size=n_steps`` it is A3C's, one step per
-env's sequence in turn; truncations are bootstrapped with the right state."""
+env's sequence in turn; truncations are bootstrapped with the right state, the extrinsic value head's with its own
+value."""
 
 from __future__ import annotations
 
 import copy
 
 import numpy as np
+import pytest
 import torch as th
 from torch import nn
 from torch.nn import functional as F
 
 from sb3_ar4e import RecurrentA2C
+from sb3_ar4e.recurrent_a2c.extrinsic_value import extrinsic_value_head
 
 from .recurrent_a2c_helpers import CueMemoryEnv, EpisodeClockEnv, collect_rollout
+from .test_self_imitation import CuriosityBonus
 
 
 class IdentityLSTM(nn.Module):
@@ -101,6 +105,17 @@ def test_one_update_per_rollout_over_the_whole_rollout(make_vec_env) -> None:
     np.testing.assert_array_equal(samples.observations[:4].numpy(), model.rollout_buffer.observations[:, 0])
 
 
+def _terminal_latent(policy, observations: np.ndarray) -> th.Tensor:
+    """The critic's latent of an episode's true last observation (all ones), read with the LSTM state after
+    replaying the episode's ``observations`` from a zero state."""
+    with th.no_grad():
+        features = policy.extract_features(th.as_tensor(observations))
+        zeros = th.zeros(1, 1, 5)
+        starts = th.tensor([1.0] + [0.0] * (len(observations) - 1))
+        _, state = policy._process_sequence(features, (zeros, zeros), starts, policy.lstm_actor)
+        return policy._latents(th.ones(1, 2), state, th.zeros(1))[1]
+
+
 def test_truncation_is_bootstrapped_with_the_lstm_state_after_the_last_step(make_vec_env) -> None:
     gamma = 0.9
     model = RecurrentA2C(
@@ -113,14 +128,40 @@ def test_truncation_is_bootstrapped_with_the_lstm_state_after_the_last_step(make
     )
     collect_rollout(model)
     policy, buffer = model.policy, model.rollout_buffer
-    with th.no_grad():
-        # replay env 0's first episode (3 steps) to get the state its true last observation is read with
-        features = policy.extract_features(th.as_tensor(buffer.observations[:3, 0]))
-        zeros = th.zeros(1, 1, 5)
-        _, state = policy._process_sequence(features, (zeros, zeros), th.tensor([1.0, 0, 0]), policy.lstm_actor)
-        terminal_value = policy.predict_values(th.ones(1, 2), state, th.zeros(1)).item()
+    with th.no_grad():  # env 0's first episode is its first 3 steps
+        terminal_value = policy.value_net(_terminal_latent(policy, buffer.observations[:3, 0])).item()
     np.testing.assert_allclose(buffer.rewards[2], 1.0 + gamma * terminal_value, rtol=1e-5)
     np.testing.assert_array_equal(buffer.rewards[[0, 1, 3, 4]], 0.0)
+
+
+@pytest.mark.parametrize("intrinsic_returns", ["episodic", "continuing"])
+def test_the_extrinsic_value_head_bootstraps_its_own_value_at_a_truncation(make_vec_env, intrinsic_returns) -> None:
+    gamma = 0.9
+    model = RecurrentA2C(
+        "MlpLstmPolicy",
+        CuriosityBonus(make_vec_env(lambda: EpisodeClockEnv(3, truncate=True), n_envs=2)),
+        n_steps=5,
+        gamma=gamma,
+        sil_updates=1,
+        sil_batch_size=5,
+        sil_reward="extrinsic",
+        intrinsic_returns=intrinsic_returns,
+        policy_kwargs=dict(lstm_hidden_size=5),
+        seed=0,
+    )
+    collect_rollout(model)
+    policy, head = model.policy, extrinsic_value_head(model.policy)
+    assert head is not None and model._extrinsic_rewards is not None
+    latent = _terminal_latent(policy, model.rollout_buffer.observations[:3, 0])
+    with th.no_grad():
+        head_value, critic_value = head(latent).item(), policy.value_net(latent).item()
+    # r_e of 1 at the truncation plus the head's value, not the critic's (which values r_e + r_i)
+    np.testing.assert_allclose(model._extrinsic_rewards[2], 1.0 + gamma * head_value, rtol=1e-5)
+    np.testing.assert_array_equal(model._extrinsic_rewards[[0, 1, 3, 4]], 0.0)
+    assert abs(head_value - critic_value) > 1e-3
+    # continuing: the critic's reward is the 0.5 bonus alone, unbootstrapped; episodic: r_e + r_i + its value
+    expected = 0.5 if intrinsic_returns == "continuing" else 1.5 + gamma * critic_value
+    np.testing.assert_allclose(model.rollout_buffer.rewards[2], expected, rtol=1e-5)
 
 
 def _a2c_step(policy, samples, ent_coef: float, vf_coef: float) -> None:
