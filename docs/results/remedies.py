@@ -132,16 +132,27 @@ def figure(path: Path, prefixes: tuple[str, ...] = ("ar4e",)) -> Path:
 
 
 def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000) -> Path:
-    """Success ratio and policy entropy per ``window`` steps against steps, a line per run.
+    """Success ratio and policy entropy per ``window`` steps against steps, a line per run: one colour per
+    prefix (an arm), one line style per run of it.
 
     :param path: the PNG to write
     :param prefixes: draw the runs whose name starts with one of them
     :param window: steps per point (a multiple of the summaries' 50k)
     :return: ``path``
     """
-    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    fig = Figure(figsize=(12, 4.2), layout="constrained")
     success_ax, entropy_ax = fig.subplots(1, 2)
+    drawn: dict[str, int] = {}
     for run in kept_runs(prefixes):
+        # the longest matching prefix names the arm, so "x-s" and "x-eta" are told apart
+        arm = max((prefix for prefix in prefixes if run.name.startswith(prefix)), key=len)
+        style = {
+            "color": f"C{prefixes.index(arm) % 10}",
+            "linestyle": ("-", "--", ":", "-.")[drawn.get(arm, 0) % 4],
+            "marker": "o",
+            "markersize": 3,
+        }
+        drawn[arm] = drawn.get(arm, 0) + 1
         rows = windows(run)
         points, entropy = [], []
         for first in range(0, len(rows) - window // WINDOW + 1, window // WINDOW):
@@ -154,9 +165,9 @@ def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000)
             if values:
                 entropy.append((group[-1]["until_step"] / 1e6, sum(values) / len(values)))
         if points:
-            success_ax.plot(*zip(*points, strict=True), marker="o", markersize=3, label=run.name)
+            success_ax.plot(*zip(*points, strict=True), label=run.name, **style)
         if entropy:
-            entropy_ax.plot(*zip(*entropy, strict=True), marker="o", markersize=3, label=run.name)
+            entropy_ax.plot(*zip(*entropy, strict=True), **style)
     tasks = {task(run) for run in kept_runs(prefixes)}
     if len(tasks) == 1 and (level := RANDOM_SUCCESS.get(tasks.pop())) is not None:
         success_ax.axhline(level, color="grey", linestyle=":", linewidth=1, label="random agent")
@@ -164,7 +175,7 @@ def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000)
     entropy_ax.set_title("policy entropy (ln 4 = 1.386: uniform)")
     for ax in (success_ax, entropy_ax):
         ax.set_xlabel("env steps (M)")
-    success_ax.legend(fontsize=7)
+    fig.legend(loc="outside right upper", fontsize=7)
     fig.savefig(path, dpi=110)
     return path
 
@@ -175,6 +186,7 @@ def main() -> None:
     parser.add_argument("runs", nargs="*", type=Path)
     parser.add_argument("--prefix", nargs="+", default=None, help="only runs whose name starts with one of these")
     parser.add_argument("--out", type=Path, default=HERE.parent / "remedies.png", help="figure: the PNG to write")
+    parser.add_argument("--window", type=int, default=100_000, help="success: steps per point, a multiple of 50k")
     args = parser.parse_args()
     if args.command == "collect":
         for run in args.runs:
@@ -182,7 +194,7 @@ def main() -> None:
     elif args.command == "table":
         print(table(tuple(args.prefix or ("",))))
     elif args.command == "success":
-        print(success_figure(args.out, tuple(args.prefix or ("none",))))
+        print(success_figure(args.out, tuple(args.prefix or ("none",)), args.window))
     else:
         print(figure(args.out, tuple(args.prefix or ("ar4e",))))
 
