@@ -8,11 +8,14 @@ turn over r_i of a forward move, and success, for the runs kept under docs/resul
         ar4e-sparse-bal ar4e-sparse-life --out docs/results/coverage.png   # the coverage screens
     python docs/results/remedies.py success --prefix none-dense-lr7e-4-eps1e-8 none-dense-a3crate \
         --out docs/results/dense-learner.png                              # success and entropy of the dense learners
+    python docs/results/remedies.py milestones --prefix none-maze2x2-sil ar4e-maze2x2-silext-s \
+        --at 100000 200000 300000                                          # the maze table: success by step
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import shutil
 from pathlib import Path
@@ -95,6 +98,55 @@ def table(prefixes: tuple[str, ...] = ("",)) -> str:
                 f"{_cell(row.get('curiosity/intrinsic_reward_mean'), 4)} | "
                 f"{_cell(row.get('curiosity/inverse_accuracy'))} |"
             )
+    return "\n".join(lines)
+
+
+def last_200_success(run: Path) -> tuple[list[int], list[float]]:
+    """:param run: a kept run
+    :return: each episode's end step, and the success ratio of the 200 episodes up to it (fewer at first)"""
+    with (run / "episodes.csv").open(newline="") as episodes:
+        rows = [(int(row["step"]), int(row["success"])) for row in csv.DictReader(episodes)]
+    steps, ratios, wins = [], [], 0
+    for i, (step, success) in enumerate(rows):
+        wins += success - (rows[i - 200][1] if i >= 200 else 0)
+        steps.append(step)
+        ratios.append(wins / min(i + 1, 200))
+    return steps, ratios
+
+
+def milestones(
+    prefixes: tuple[str, ...], at: tuple[int, ...] = (100_000, 200_000, 300_000), threshold: float = 0.5
+) -> str:
+    """:param prefixes: only the runs whose name starts with one of them
+    :param at: the steps at which to give the success of the last 200 episodes
+    :param threshold: the success ratio whose first step (over a full 200 episodes) to give
+    :return: one markdown row per run: successes before ``at[0]``, the last 200's success at each of ``at``,
+        the first step at ``threshold``, the run's last step"""
+    head = " | ".join(f"last 200 at {step // 1000}k" for step in at)
+    lines = [
+        f"| run | successes in the first {at[0] // 1000}k | {head} | first at {threshold:.0%} | last step |",
+        "|---" * (len(at) + 4) + "|",
+    ]
+    for run in kept_runs(prefixes):
+        steps, ratios = last_200_success(run)
+        with (run / "episodes.csv").open(newline="") as episodes:
+            early = [int(row["success"]) for row in csv.DictReader(episodes) if int(row["step"]) <= at[0]]
+        # episodes.csv logs episode ends only: a run that trained to a step logged its last episode up to one
+        # gap between episode ends before it
+        gap = max((b - a for a, b in zip(steps, steps[1:], strict=False)), default=0)
+        cells = []
+        for step in at:
+            before = [ratio for end, ratio in zip(steps, ratios, strict=True) if end <= step]
+            cells.append(f"{100 * before[-1]:.1f}%" if before and steps[-1] + gap >= step else "")
+        hits = (
+            end for i, (end, ratio) in enumerate(zip(steps, ratios, strict=True)) if i >= 199 and ratio >= threshold
+        )
+        first = next(hits, None)
+        reached = (
+            f"{round(first / 1000)}k" if first is not None else f"not by {round(steps[-1] / 1000)}k" if steps else "-"
+        )
+        last = f"{round(steps[-1] / 1000)}k" if steps else "-"
+        lines.append(f"| {run.name} | {sum(early)} of {len(early)} | {' | '.join(cells)} | {reached} | {last} |")
     return "\n".join(lines)
 
 
@@ -182,17 +234,21 @@ def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000)
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("command", choices=("collect", "table", "figure", "success"))
+    parser.add_argument("command", choices=("collect", "table", "figure", "success", "milestones"))
     parser.add_argument("runs", nargs="*", type=Path)
     parser.add_argument("--prefix", nargs="+", default=None, help="only runs whose name starts with one of these")
     parser.add_argument("--out", type=Path, default=HERE.parent / "remedies.png", help="figure: the PNG to write")
     parser.add_argument("--window", type=int, default=100_000, help="success: steps per point, a multiple of 50k")
+    parser.add_argument("--at", type=int, nargs="+", default=[100_000, 200_000, 300_000], help="milestones: steps")
+    parser.add_argument("--threshold", type=float, default=0.5, help="milestones: success ratio of the last 200")
     args = parser.parse_args()
     if args.command == "collect":
         for run in args.runs:
             print(collect(run))
     elif args.command == "table":
         print(table(tuple(args.prefix or ("",))))
+    elif args.command == "milestones":
+        print(milestones(tuple(args.prefix or ("",)), tuple(args.at), args.threshold))
     elif args.command == "success":
         print(success_figure(args.out, tuple(args.prefix or ("none",)), args.window))
     else:
