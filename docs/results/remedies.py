@@ -15,14 +15,16 @@ turn over r_i of a forward move, and success, for the runs kept under docs/resul
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 from matplotlib.figure import Figure
 
 from sb3_ar4e.experiments import read_run_config
+from sb3_ar4e.experiments.episodes import read_episodes
+from sb3_ar4e.experiments.plotting.curves import rolling_mean
 from sb3_ar4e.experiments.summary import write_summary
 
 HERE = Path(__file__).resolve().parent / "remedies"
@@ -101,19 +103,6 @@ def table(prefixes: tuple[str, ...] = ("",)) -> str:
     return "\n".join(lines)
 
 
-def last_200_success(run: Path) -> tuple[list[int], list[float]]:
-    """:param run: a kept run
-    :return: each episode's end step, and the success ratio of the 200 episodes up to it (fewer at first)"""
-    with (run / "episodes.csv").open(newline="") as episodes:
-        rows = [(int(row["step"]), int(row["success"])) for row in csv.DictReader(episodes)]
-    steps, ratios, wins = [], [], 0
-    for i, (step, success) in enumerate(rows):
-        wins += success - (rows[i - 200][1] if i >= 200 else 0)
-        steps.append(step)
-        ratios.append(wins / min(i + 1, 200))
-    return steps, ratios
-
-
 def milestones(
     prefixes: tuple[str, ...], at: tuple[int, ...] = (100_000, 200_000, 300_000), threshold: float = 0.5
 ) -> str:
@@ -128,25 +117,26 @@ def milestones(
         "|---" * (len(at) + 4) + "|",
     ]
     for run in kept_runs(prefixes):
-        steps, ratios = last_200_success(run)
-        with (run / "episodes.csv").open(newline="") as episodes:
-            early = [int(row["success"]) for row in csv.DictReader(episodes) if int(row["step"]) <= at[0]]
+        episodes = read_episodes(run / "episodes.csv")
+        steps, success = episodes["step"], episodes["success"]
+        if not len(steps):
+            lines.append(f"| {run.name} | 0 of 0 |{' |' * len(at)} - | - |")
+            continue
+        ratios = rolling_mean(success, 200)
+        early = success[steps <= at[0]]
         # episodes.csv logs episode ends only: a run that trained to a step logged its last episode up to one
         # gap between episode ends before it
-        gap = max((b - a for a, b in zip(steps, steps[1:], strict=False)), default=0)
+        gap = np.diff(steps).max(initial=0)
         cells = []
         for step in at:
-            before = [ratio for end, ratio in zip(steps, ratios, strict=True) if end <= step]
-            cells.append(f"{100 * before[-1]:.1f}%" if before and steps[-1] + gap >= step else "")
-        hits = (
-            end for i, (end, ratio) in enumerate(zip(steps, ratios, strict=True)) if i >= 199 and ratio >= threshold
+            before = np.flatnonzero(steps <= step)
+            cells.append(f"{100 * ratios[before[-1]]:.1f}%" if len(before) and steps[-1] + gap >= step else "")
+        hits = np.flatnonzero(ratios[199:] >= threshold)
+        reached = f"{round(steps[199 + hits[0]] / 1000)}k" if len(hits) else f"not by {round(steps[-1] / 1000)}k"
+        lines.append(
+            f"| {run.name} | {int(early.sum())} of {len(early)} | {' | '.join(cells)} | {reached} | "
+            f"{round(steps[-1] / 1000)}k |"
         )
-        first = next(hits, None)
-        reached = (
-            f"{round(first / 1000)}k" if first is not None else f"not by {round(steps[-1] / 1000)}k" if steps else "-"
-        )
-        last = f"{round(steps[-1] / 1000)}k" if steps else "-"
-        lines.append(f"| {run.name} | {sum(early)} of {len(early)} | {' | '.join(cells)} | {reached} | {last} |")
     return "\n".join(lines)
 
 
