@@ -11,6 +11,7 @@ from sb3_ar4e.networks import (
 )
 from sb3_ar4e.recurrent_a2c import RecurrentA2C
 from sb3_ar4e.shared_features import AR4EFeaturesExtractor, ar4e_policy_kwargs, share_forward_model
+from sb3_ar4e.success_fade import SuccessFade
 from sb3_ar4e.threaded_vec_env import ThreadedVecEnv
 from sb3_ar4e.timeouts import VecTimeoutAsTerminal
 from sb3_ar4e.wrapper import AR4ERewardWrapper
@@ -31,6 +32,7 @@ __all__ = [
     "RecurrentA2C",
     "ActionRepresentationModule",
     "StateTransitionNetwork",
+    "SuccessFade",
     "UniverseHead",
     "UniverseHeadExtractor",
     "ThreadedVecEnv",

@@ -176,6 +176,8 @@ class AR4ECallback(BaseCallback):
         self.logger.record("curiosity/extrinsic_reward_mean", extrinsic)
         self.logger.record("curiosity/intrinsic_reward_mean", intrinsic)
         self.logger.record("curiosity/n_updates", n_updates)
+        if self.wrapper.success_fade is not None:
+            self.logger.record("curiosity/success_fade", self.wrapper.success_fade.scale)
         names = action_names(self.wrapper)
         for name, value in zip(names, self.wrapper.pop_intrinsic_by_action(), strict=True):
             if np.isfinite(value):

@@ -12,6 +12,7 @@ from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.curiosity.spaces import spaces_match
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
+from sb3_ar4e.success_fade import SuccessFade
 from sb3_ar4e.transitions import TransitionRecorder, Transitions
 
 
@@ -25,6 +26,7 @@ class _Step(NamedTuple):
     done_rows: np.ndarray
     extrinsic: np.ndarray
     infos: list[dict[str, Any]]
+    intrinsic_scale: float  # the success fade's factor when the step was taken
 
 
 class AR4ERewardWrapper(VecEnvWrapper):
@@ -63,6 +65,9 @@ class AR4ERewardWrapper(VecEnvWrapper):
         reward)
     :param total_reward_clip: clip r_e + r_i to [-c, c], as the ICM reference clips its total reward to
         [-1, 1]; None (default) does not clip
+    :param success_fade: multiply r_i by ``max(0, 1 - s / success_fade)``, ``s`` the success share of the
+        last 100 finished episodes (``info["is_success"]``): 1.0 fades curiosity linearly as the goal is
+        found; a :class:`SuccessFade`; or None (default, no fade)
     """
 
     def __init__(
@@ -76,6 +81,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         max_recorded_steps: int = 10_000,
         episodic_novelty: str | EpisodicNovelty | None = None,
         total_reward_clip: float | None = None,
+        success_fade: float | SuccessFade | None = None,
     ) -> None:
         if not isinstance(venv, VecEnv):
             raise TypeError(
@@ -113,6 +119,9 @@ class AR4ERewardWrapper(VecEnvWrapper):
         self.episodic_novelty = episodic_novelty
         self.reward_stream = IntrinsicRewardStream(module, episodic_novelty)
         self.total_reward_clip = total_reward_clip
+        if success_fade is not None and not isinstance(success_fade, SuccessFade):
+            success_fade = SuccessFade(success_fade)
+        self.success_fade = success_fade
         self.intrinsic_only, self.extrinsic_only = intrinsic_only, extrinsic_only
         self.record_transitions = record_transitions
         self.recorder = TransitionRecorder(max_recorded_steps)
@@ -156,7 +165,12 @@ class AR4ERewardWrapper(VecEnvWrapper):
         extrinsic = np.asarray(extrinsic, dtype=np.float32)
         for i, info in enumerate(infos):
             info["extrinsic_reward"] = float(extrinsic[i])
-        step = _Step(self._observations, self._actions, next_observations, observations, done_rows, extrinsic, infos)
+        scale = 1.0 if self.success_fade is None else self.success_fade.scale
+        step = _Step(
+            self._observations, self._actions, next_observations, observations, done_rows, extrinsic, infos, scale
+        )
+        if self.success_fade is not None:  # after the step's scale: an episode's end counts from the next step
+            self.success_fade.update(infos, done_rows)
         self._observations = observations
         if self.defer_rewards:
             for i in done_rows:  # until the rollout's end pays it (NaN if training stops before)
@@ -184,6 +198,8 @@ class AR4ERewardWrapper(VecEnvWrapper):
         intrinsic = self.reward_stream.step(
             step.observations, step.actions, step.next_observations, step.new_observations, step.done_rows, positions
         )
+        if step.intrinsic_scale != 1.0:
+            intrinsic = intrinsic * np.float32(step.intrinsic_scale)
         self._reward_sums += (step.extrinsic.sum(), intrinsic.sum())
         self._reward_count += len(intrinsic)
         actions = step.actions.reshape(-1).astype(np.int64)

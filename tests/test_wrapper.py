@@ -244,3 +244,46 @@ def test_a_position_code_names_an_env_without_positions(scripted_venv):
     env.reset()
     with pytest.raises(ValueError, match=r"needs each step's info\['position'\]"):
         env.step(np.zeros(env.num_envs, dtype=np.int64))
+
+
+class SuccessEnv(ScriptedImageEnv):
+    """A scripted env whose even-numbered episodes end at the goal (``info["is_success"]``)."""
+
+    def step(self, action: int):
+        frame, reward, terminated, truncated, info = super().step(action)
+        return frame, reward, terminated, truncated, {"is_success": self.episode % 2 == 0} if terminated else {}
+
+
+def test_success_fade_scales_r_i_by_one_minus_the_success_share_of_the_episodes_ended_before():
+    module = AR4EModule(spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3)
+    envs = [
+        AR4ERewardWrapper(DummyVecEnv([lambda: SuccessEnv(0, episode_length=3)]), module, success_fade=fade)
+        for fade in (None, 1.0, 1.0)
+    ]
+    envs[2].defer_rewards = True  # paid at the rollout's end, with each step's own factor
+    try:
+        plain, faded, deferred = (run(env, 12) for env in envs)
+        envs[2].pay_deferred_rewards()
+    finally:
+        for env in envs:
+            env.close()
+    # episodes end at steps 3, 6, 9, 12: a success, a failure, a success; an end counts from the next step
+    expected = np.repeat([1.0, 0.0, 0.5, 1 / 3], 3)
+    plain_rewards = np.array([infos[0]["intrinsic_reward"] for *_, infos in plain])
+    for steps in (faded, deferred):
+        np.testing.assert_allclose(
+            [infos[0]["intrinsic_reward"] for *_, infos in steps], plain_rewards * expected, 1e-5
+        )
+    extrinsic = np.array([actions[0] for actions, *_ in faded], dtype=np.float64)  # the scripted env pays the action
+    np.testing.assert_allclose(
+        [rewards[0] for _, _, rewards, _, _ in faded], extrinsic + plain_rewards * expected, 1e-5
+    )
+    assert envs[1].success_fade.scale == pytest.approx(1 / 2)  # 2 of the 4 episodes succeeded
+
+
+def test_success_fade_names_an_env_without_is_success(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv, success_fade=1.0)
+    env.reset()
+    with pytest.raises(KeyError, match=r"needs info\['is_success'\]"):
+        for _ in range(3):  # env 0's episode ends at its third step
+            env.step(np.zeros(env.num_envs, dtype=np.int64))

@@ -140,6 +140,7 @@ def make_training_env(config: TrainConfig, venv: VecEnv, module: CuriosityModule
                 else config.episodic_novelty
             ),
             total_reward_clip=config.total_reward_clip,
+            success_fade=config.success_fade,
             **config.wrapper_kwargs,
         )
     return VecTimeoutAsTerminal(env) if config.timeout_as_terminal else env

@@ -33,9 +33,10 @@ from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
 from sb3_ar4e.experiments.signals import interrupts_held
+from sb3_ar4e.success_fade import SuccessFade
 
 MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
-NOVELTY_FILE = "novelty.pt"
+NOVELTY_FILE, FADE_FILE = "novelty.pt", "success_fade.pt"
 LATEST_FILE = "latest"
 
 
@@ -103,6 +104,9 @@ def save_checkpoint(
             novelty = lifelong_novelty(model.get_env())
             if novelty is not None:
                 th.save(novelty.get_state(), tmp / NOVELTY_FILE)
+            fade = success_fade(model.get_env())
+            if fade is not None:
+                th.save(fade.get_state(), tmp / FADE_FILE)
             th.save(rng_state(), tmp / RNG_FILE)
             write_atomic(tmp / STATE_FILE, json.dumps(asdict(state), indent=2) + "\n")
             shutil.rmtree(directory, ignore_errors=True)  # an incomplete folder of a killed earlier try
@@ -123,6 +127,17 @@ def lifelong_novelty(env: VecEnv | None) -> EpisodicNovelty | None:
     except ValueError:  # no curiosity wrapper: a run without curiosity
         return None
     return novelty if novelty is not None and novelty.lifelong else None
+
+
+def success_fade(env: VecEnv | None) -> SuccessFade | None:
+    """The success fade of the env's curiosity wrapper, or None (its recent outcomes are part of a run's state).
+
+    :param env: a VecEnv chain, or None
+    """
+    try:
+        return find_reward_wrapper(env).success_fade
+    except ValueError:  # no curiosity wrapper: a run without curiosity
+        return None
 
 
 def read_checkpoint_state(directory: str | os.PathLike) -> CheckpointState:
@@ -244,6 +259,9 @@ def load_checkpoint(
         if not (directory / NOVELTY_FILE).is_file():
             raise RunDirError(f"{directory} has no {NOVELTY_FILE}: its run kept no lifelong visit counts")
         novelty.set_state(th.load(directory / NOVELTY_FILE, weights_only=False))
+    fade = success_fade(env)
+    if fade is not None and (directory / FADE_FILE).is_file():  # a checkpoint from before the fade: it starts anew
+        fade.set_state(th.load(directory / FADE_FILE, weights_only=False))
     if restore_rng and (directory / RNG_FILE).is_file():
         set_rng_state(th.load(directory / RNG_FILE, weights_only=False))
     return model, state

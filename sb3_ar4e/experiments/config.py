@@ -119,6 +119,8 @@ class TrainConfig:
     :param lifelong_novelty: also divide r_i by sqrt(visits of s_t+1's code over the whole run) (Tang et al.'s
         count bonus); needs ``episodic_novelty``
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
+    :param success_fade: multiply r_i by ``max(0, 1 - s / success_fade)``, ``s`` the success share of the
+        last 100 episodes: 1.0 fades curiosity linearly as the goal is found; None (default) does not fade
     :param share_features: the paper's agent (V.A): the policy reads phi(s_t) = f(s_t, no action) from AR4E's
         forward model, and the policy gradient trains it along with the module's losses; False gives the policy a
         universe-head CNN of its own, as ICM's reference does
@@ -192,6 +194,7 @@ class TrainConfig:
     episodic_novelty: str | None = "frame"
     lifelong_novelty: bool = False
     total_reward_clip: float | None = None
+    success_fade: float | None = None
     share_features: bool = False
     timeout_as_terminal: bool = True
     curiosity_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -278,6 +281,10 @@ class TrainConfig:
         for name in (*positive, "log_interval", "torch_threads", "curiosity_epochs"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)!r}")
+        if self.success_fade is not None and not 0 < self.success_fade <= 1:
+            raise ValueError(
+                f"success_fade is the success share at which r_i reaches 0, in (0, 1], got {self.success_fade}"
+            )
         if self.total_timesteps < 0:
             raise ValueError(f"total_timesteps must be >= 0, got {self.total_timesteps}")
         if "setting" in self.env_kwargs:

@@ -64,6 +64,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "center_reward",
         "episodic_novelty",
         "total_reward_clip",
+        "success_fade",
         "share_features",
         "curiosity_in_background",
         "lifelong_novelty",

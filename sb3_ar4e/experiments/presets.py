@@ -27,6 +27,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "sil_updates": 0,
     "sil_reward": "total",
     "intrinsic_returns": "episodic",
+    "success_fade": None,
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
@@ -43,6 +44,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "center_reward": False,
         "episodic_novelty": None,
         "total_reward_clip": None,
+        "success_fade": None,
         "timeout_as_terminal": False,
         "adam_eps": None,
         "learning_rate": 1e-4,

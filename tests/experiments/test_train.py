@@ -34,7 +34,13 @@ from sb3_ar4e.experiments import (
     train,
 )
 from sb3_ar4e.experiments.builders import algorithm_class
-from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, NOVELTY_FILE, read_checkpoint_state
+from sb3_ar4e.experiments.checkpoints import (
+    FADE_FILE,
+    MODEL_FILE,
+    MODULE_FILE,
+    NOVELTY_FILE,
+    read_checkpoint_state,
+)
 from sb3_ar4e.experiments.run_dir import write_run_config
 from tests.experiments.conftest import tiny_config
 
@@ -58,6 +64,8 @@ class CaptureAtStart(BaseCallback):
             self.eta = module.eta
             novelty = find_reward_wrapper(self.model.get_env()).episodic_novelty
             self.lifelong_counts = dict(novelty.lifelong_counts) if novelty is not None else None
+            fade = find_reward_wrapper(self.model.get_env()).success_fade
+            self.successes = list(fade.successes) if fade is not None else None
 
     def _on_step(self) -> bool:
         return True
@@ -477,3 +485,17 @@ def test_stacked_frames_reach_the_policy_and_the_module_and_survive_a_resume(tmp
     assert len(evaluate_run(run_dir, n_episodes=1, n_envs=1).successes) == 1
     with pytest.raises(ValueError, match="frame_stack must be at least 1"):
         tiny_config(tmp_path, frame_stack=0)
+
+
+def test_the_success_fades_outcomes_are_checkpointed_and_resumed(tmp_path):
+    config = tiny_config(tmp_path, total_timesteps=80, success_fade=1.0)
+    run_dir = train(config, progress="none")
+    successes = th.load(latest_checkpoint(run_dir) / FADE_FILE, weights_only=False)["successes"]
+    assert successes == [False, False]  # each env's first 30-step episode, none at the armour
+    resumed = CaptureAtStart()
+    train(dataclasses.replace(config, total_timesteps=200), run_dir, resume=True, progress="none", callbacks=[resumed])
+    assert resumed.successes == successes
+    # the resumed envs start new episodes at step 40 of each env: they end at its steps 70 and 100
+    assert th.load(latest_checkpoint(run_dir) / FADE_FILE, weights_only=False)["successes"] == [False] * 6
+    with pytest.raises(ValueError, match=r"success_fade .* in \(0, 1\], got 1.5"):
+        tiny_config(tmp_path, success_fade=1.5)
