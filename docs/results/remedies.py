@@ -181,7 +181,10 @@ def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000)
     :param prefixes: draw the runs whose name starts with one of them
     :param window: steps per point (a multiple of the summaries' 50k)
     :return: ``path``
+    :raises ValueError: if ``window`` is not a positive multiple of 50k
     """
+    if window < WINDOW or window % WINDOW:
+        raise ValueError(f"--window must be a positive multiple of the summaries' {WINDOW} steps, got {window}")
     fig = Figure(figsize=(12, 4.2), layout="constrained")
     success_ax, entropy_ax = fig.subplots(1, 2)
     drawn: dict[str, int] = {}
@@ -196,9 +199,12 @@ def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000)
         }
         drawn[arm] = drawn.get(arm, 0) + 1
         rows = windows(run)
+        last_step = read_episodes(run / "episodes.csv")["step"][-1]
         points, entropy = [], []
         for first in range(0, len(rows) - window // WINDOW + 1, window // WINDOW):
             group = rows[first : first + window // WINDOW]
+            if group[-1]["until_step"] > last_step + WINDOW // 10:
+                break  # a run stopped inside this window: its few episodes would plot as a full window's
             episodes = sum(row["episodes"] for row in group)
             if episodes:
                 wins = sum(row["success"] * row["episodes"] for row in group if row["success"] is not None)
