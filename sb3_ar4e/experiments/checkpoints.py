@@ -34,6 +34,7 @@ from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
 from sb3_ar4e.experiments.signals import interrupts_held
 from sb3_ar4e.success_fade import SuccessFade
+from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
 NOVELTY_FILE, FADE_FILE = "novelty.pt", "success_fade.pt"
@@ -122,10 +123,8 @@ def lifelong_novelty(env: VecEnv | None) -> EpisodicNovelty | None:
 
     :param env: a VecEnv chain, or None
     """
-    try:
-        novelty = find_reward_wrapper(env).episodic_novelty
-    except ValueError:  # no curiosity wrapper: a run without curiosity
-        return None
+    wrapper = _reward_wrapper(env)
+    novelty = wrapper.episodic_novelty if wrapper is not None else None
     return novelty if novelty is not None and novelty.lifelong else None
 
 
@@ -134,9 +133,15 @@ def success_fade(env: VecEnv | None) -> SuccessFade | None:
 
     :param env: a VecEnv chain, or None
     """
+    wrapper = _reward_wrapper(env)
+    return wrapper.success_fade if wrapper is not None else None
+
+
+def _reward_wrapper(env: VecEnv | None) -> AR4ERewardWrapper | None:
+    """The env's curiosity wrapper, or None for a run without curiosity."""
     try:
-        return find_reward_wrapper(env).success_fade
-    except ValueError:  # no curiosity wrapper: a run without curiosity
+        return find_reward_wrapper(env)
+    except ValueError:
         return None
 
 

@@ -25,6 +25,7 @@ from sb3_ar4e.experiments.fields import (
 from sb3_ar4e.experiments.labels import run_label
 from sb3_ar4e.experiments.presets import ADDED_FIELDS, PRESETS
 from sb3_ar4e.recurrent_a2c.validation import SELF_IMITATION_REWARDS, check_intrinsic_returns
+from sb3_ar4e.success_fade import SuccessFade
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
 #: reference implementation (beta 0.2, eta 0.01).
@@ -281,10 +282,11 @@ class TrainConfig:
         for name in (*positive, "log_interval", "torch_threads", "curiosity_epochs"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be at least 1, got {getattr(self, name)!r}")
-        if self.success_fade is not None and not 0 < self.success_fade <= 1:
-            raise ValueError(
-                f"success_fade is the success share at which r_i reaches 0, in (0, 1], got {self.success_fade}"
-            )
+        if self.success_fade is not None:
+            try:  # the fade's own check, named by this field
+                SuccessFade(self.success_fade)
+            except ValueError as error:
+                raise ValueError(f"success_fade is the fade's full_at: {error}") from None
         if self.total_timesteps < 0:
             raise ValueError(f"total_timesteps must be >= 0, got {self.total_timesteps}")
         if "setting" in self.env_kwargs:
