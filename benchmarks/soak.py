@@ -1,5 +1,5 @@
-"""Soak: one long ``train`` run with the trainer's resident memory sampled every minute, then a check that no
-ViZDoom engine outlived it. Linux only (reads ``/proc``).
+"""Soak: one long ``train`` run with the trainer's resident memory and CPU time sampled every minute, then a
+check that no ViZDoom engine outlived it. Linux only (reads ``/proc``).
 
 Usage::
 
@@ -8,8 +8,10 @@ Usage::
 
 Everything after ``--`` goes to ``python -m sb3_ar4e train``, whose output goes to ``--log``. The report
 gives the peak RSS of the trainer and of its engines, and the slope of the trainer's RSS after ``--warmup``
-minutes (a least-squares line, in MB per hour and per 100k steps): flat means no leak. A resumed run
-(``--resume``) works the same way.
+minutes (a least-squares line, in MB per hour and per 100k steps): flat means no leak. It also gives the
+cores kept busy after the warm-up (CPU seconds of the trainer and of its engines per wall second): on a
+machine of N cores, N busy means the run is bound by compute, not by waiting. A resumed run (``--resume``)
+works the same way.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 PAGE_KB = os.sysconf("SC_PAGE_SIZE") // 1024
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 
 
 def rss_mb(pid: int) -> float:
@@ -35,6 +38,15 @@ def rss_mb(pid: int) -> float:
             return int(statm.read().split()[1]) * PAGE_KB / 1024
     except (OSError, IndexError, ValueError):
         return 0.0
+
+
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time a process has used, in seconds (None once it is gone)."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(") ", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS  # utime and stime, fields 14 and 15 of stat
+    except (OSError, IndexError, ValueError):
+        return None
 
 
 def children(pid: int) -> set[int]:
@@ -71,8 +83,10 @@ def main() -> int:
     command = [sys.executable, "-m", "sb3_ar4e", "train", "--progress", "lines", *train_args]
     with open(args.log, "w") as log:
         process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT)
-    samples: list[tuple[float, int, float, float]] = []  # (minutes, step, trainer MB, engines MB)
+    # (minutes, step, trainer MB, engines MB, trainer CPU s, engines CPU s)
+    samples: list[tuple[float, int, float, float, float, float]] = []
     engines: set[int] = set()
+    engine_cpu: dict[int, float] = {}  # the last reading of each engine, kept once it has exited
     start, next_sample = time.monotonic(), 0.0
     while process.poll() is None:
         engines |= children(process.pid)
@@ -80,19 +94,29 @@ def main() -> int:
         if now >= next_sample:
             steps = re.findall(r"^step (\d+)/", args.log.read_text(), flags=re.MULTILINE)
             step = int(steps[-1]) if steps else 0
-            samples.append((now / 60, step, rss_mb(process.pid), sum(rss_mb(pid) for pid in engines)))
+            for pid in engines:
+                seconds = cpu_seconds(pid)
+                if seconds is not None:
+                    engine_cpu[pid] = seconds
+            trainer_mb, trainer_cpu = rss_mb(process.pid), cpu_seconds(process.pid)
+            if trainer_mb == 0.0 or trainer_cpu is None:  # it exited between poll() and now: no sample
+                break
+            engines_mb = sum(rss_mb(pid) for pid in engines)
+            samples.append((now / 60, step, trainer_mb, engines_mb, trainer_cpu, sum(engine_cpu.values())))
             print(f"{now / 60:6.1f} min  step {step:>9,}  trainer {samples[-1][2]:6.0f} MB", flush=True)
             next_sample += args.interval
         time.sleep(1.0)
+    process.wait()
     time.sleep(2.0)  # the engines get a moment to exit after the trainer
     left = sorted(pid for pid in engines if alive(pid))
 
     if args.csv is not None:
         with open(args.csv, "w", newline="") as file:
             writer = csv.writer(file)
-            writer.writerow(["minutes", "step", "trainer_rss_mb", "engines_rss_mb"])
+            writer.writerow(["minutes", "step", "trainer_rss_mb", "engines_rss_mb", "trainer_cpu_s", "engines_cpu_s"])
             writer.writerows(samples)
-    minutes, steps, trainer, engine_mb = (np.array(column) for column in zip(*samples, strict=True))
+    columns = (np.array(column) for column in zip(*samples, strict=True))
+    minutes, steps, trainer, engine_mb, trainer_cpu_s, engines_cpu_s = columns
     settled = minutes >= args.warmup
     print(f"\nexit status {process.returncode}; {len(samples)} samples over {minutes[-1]:.1f} min, {steps[-1]:,} steps")
     print(f"peak RSS: trainer {trainer.max():.0f} MB, engines {engine_mb.max():.0f} MB ({len(engines)} processes)")
@@ -102,6 +126,12 @@ def main() -> int:
         print(
             f"trainer RSS after {args.warmup:g} min: {trainer[settled].min():.0f}-{trainer[settled].max():.0f} MB, "
             f"slope {per_minute * 60:+.1f} MB/hour, {per_step * 1e5:+.2f} MB per 100k steps"
+        )
+        wall = (minutes[settled][-1] - minutes[settled][0]) * 60
+        busy = [np.ptp(cpu[settled]) / wall for cpu in (trainer_cpu_s, engines_cpu_s)]
+        print(
+            f"cores busy after {args.warmup:g} min: {sum(busy):.2f} of {os.cpu_count()} "
+            f"(trainer {busy[0]:.2f}, engines {busy[1]:.2f})"
         )
     else:
         print("too few samples after the warm-up for a slope")
