@@ -30,9 +30,9 @@ from sb3_ar4e.experiments.summary import write_summary
 HERE = Path(__file__).resolve().parent / "remedies"
 WINDOW = 50_000
 #: A random agent's map cells per episode (docs/results.md) on each task; very sparse from 96 episodes of an
-#: untrained policy (``train --method none --setting very_sparse --set learning_rate=0 --timesteps 50400``: 9.84,
+#: untrained policy (``train --method none --setting very_sparse --set learning_rate=0 --timesteps 50400``,
 #: where the same on sparse gives 10.28).
-RANDOM_CELLS = {"dense": 11.0, "sparse": 10.5, "very_sparse": 9.8, "maze": 16.1}
+RANDOM_CELLS = {"dense": 11.0, "sparse": 10.5, "very_sparse": 9.84, "maze": 16.1}
 #: A random agent's success ratio (%) on dense MyWayHome (docs/results.md); on sparse and the maze it is ~0.
 RANDOM_SUCCESS = {"dense": 9.0}
 
