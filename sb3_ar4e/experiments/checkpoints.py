@@ -3,8 +3,9 @@ positions and RNG states, written to a temporary folder that is renamed into pla
 
 A checkpoint folder holds ``model.zip`` (SB3's ``save``: policy weights and optimizer, step count),
 ``curiosity.pt`` (the module's ``save``: weights, Adam state, reward statistics), ``novelty.pt`` (the lifelong
-visit counts of the wrapper's episodic novelty, when it keeps them), ``rng.pt`` and ``state.json``;
-``state.json`` is written last, so a folder without it is incomplete and never used.
+visit counts of the wrapper's episodic novelty, when it keeps them), ``self_imitation.npz`` (RecurrentA2C's
+self-imitation buffer, in the latest checkpoint only: it is up to a few hundred MB), ``rng.pt`` and
+``state.json``; ``state.json`` is written last, so a folder without it is incomplete and never used.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from sb3_ar4e.success_fade import SuccessFade
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
-NOVELTY_FILE, FADE_FILE = "novelty.pt", "success_fade.pt"
+NOVELTY_FILE, FADE_FILE, SELF_IMITATION_FILE = "novelty.pt", "success_fade.pt", "self_imitation.npz"
 LATEST_FILE = "latest"
 
 
@@ -108,6 +109,8 @@ def save_checkpoint(
             fade = success_fade(model.get_env())
             if fade is not None:
                 th.save(fade.get_state(), tmp / FADE_FILE)
+            if getattr(model, "self_imitation", None) is not None:
+                model.save_self_imitation_buffer(tmp / SELF_IMITATION_FILE)  # type: ignore[attr-defined]
             th.save(rng_state(), tmp / RNG_FILE)
             write_atomic(tmp / STATE_FILE, json.dumps(asdict(state), indent=2) + "\n")
             shutil.rmtree(directory, ignore_errors=True)  # an incomplete folder of a killed earlier try
@@ -217,6 +220,9 @@ def write_run_checkpoint(
     for old in sorted(folder.glob("step-*"))[:-keep]:
         if old != directory:
             shutil.rmtree(old, ignore_errors=True)
+    for older in folder.glob("step-*"):  # only the latest keeps the buffer: it is the size of the rest together
+        if older != directory:
+            (older / SELF_IMITATION_FILE).unlink(missing_ok=True)
     return directory
 
 
@@ -267,6 +273,9 @@ def load_checkpoint(
     fade = success_fade(env)
     if fade is not None and (directory / FADE_FILE).is_file():  # a checkpoint from before the fade: it starts anew
         fade.set_state(th.load(directory / FADE_FILE, weights_only=False))
+    # a checkpoint from before the buffer was saved, or an older one (only the latest keeps it): it starts empty
+    if getattr(model, "self_imitation", None) is not None and (directory / SELF_IMITATION_FILE).is_file():
+        model.load_self_imitation_buffer(directory / SELF_IMITATION_FILE)  # type: ignore[attr-defined]
     if restore_rng and (directory / RNG_FILE).is_file():
         set_rng_state(th.load(directory / RNG_FILE, weights_only=False))
     return model, state

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -25,7 +26,8 @@ from sb3_ar4e.recurrent_a2c.extrinsic_value import (
     extrinsic_value_head,
 )
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
-from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationBuffer, self_imitation_step
+from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationBuffer
+from sb3_ar4e.recurrent_a2c.self_imitation_update import self_imitation_step
 from sb3_ar4e.recurrent_a2c.truncation import bootstrap_truncations
 from sb3_ar4e.recurrent_a2c.validation import (
     check_arguments,
@@ -55,12 +57,13 @@ class RecurrentA2C(OnPolicyAlgorithm):
 
     ``sil_updates > 0`` adds self-imitation (Oh et al., 2018; :mod:`~sb3_ar4e.recurrent_a2c.self_imitation`):
     after each A2C step, ``sil_updates`` more gradient steps replay past sequences whose Monte-Carlo return
-    beat the value, so that a rare success is learned from more than once. Its buffer is not saved with the
-    model: a loaded or resumed model starts with an empty one. ``sil_reward="extrinsic"`` takes the returns of
-    the env's own reward (``info["extrinsic_reward"]``, which :class:`~sb3_ar4e.AR4ERewardWrapper` writes)
-    instead of the reward the policy trains on, so that the surprises of a curiosity reward are not imitated,
-    and compares them with a value head of r_e alone on the critic's latent
-    (:mod:`~sb3_ar4e.recurrent_a2c.extrinsic_value`), trained with the policy on n-step returns of r_e.
+    beat the value, so that a rare success is learned from more than once. Its buffer is not in the model's
+    ``save`` (as SB3's replay buffers): :meth:`save_self_imitation_buffer` and
+    :meth:`load_self_imitation_buffer` keep it, else a loaded model starts with an empty one.
+    ``sil_reward="extrinsic"`` takes the returns of the env's own reward (``info["extrinsic_reward"]``, which
+    :class:`~sb3_ar4e.AR4ERewardWrapper` writes) instead of the reward the policy trains on, so that the
+    surprises of a curiosity reward are not imitated, and compares them with a value head of r_e alone on the
+    critic's latent (:mod:`~sb3_ar4e.recurrent_a2c.extrinsic_value`), trained with the policy on n-step returns of r_e.
     ``sil_learning_starts`` holds the replay back until that many env steps (the buffer fills from the
     start, as SB3's ``learning_starts``), so that a curious agent learns to leave its start before its own
     best returns are amplified. ``intrinsic_returns="continuing"`` lets the return of r_i run on across
@@ -449,6 +452,27 @@ class RecurrentA2C(OnPolicyAlgorithm):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+    def save_self_imitation_buffer(self, path: str | os.PathLike) -> None:
+        """Save the self-imitation buffer's stored sequences (SB3's ``save_replay_buffer`` for this buffer).
+
+        :param path: an ``.npz`` file (numpy adds the suffix to a name without it)
+        :raises ValueError: if the model has no self-imitation (``sil_updates=0``)
+        """
+        self._require_self_imitation().save(path)
+
+    def load_self_imitation_buffer(self, path: str | os.PathLike) -> None:
+        """Load what :meth:`save_self_imitation_buffer` wrote into this model's buffer.
+
+        :param path: the ``.npz`` file
+        :raises ValueError: if the model has no self-imitation, or the file is of another buffer
+        """
+        self._require_self_imitation().load(path)
+
+    def _require_self_imitation(self) -> SelfImitationBuffer:
+        if self.self_imitation is None:
+            raise ValueError("this RecurrentA2C has no self-imitation buffer (sil_updates=0); set sil_updates > 0")
+        return self.self_imitation
 
     def _excluded_save_params(self) -> list[str]:
         # tensors, not pickled: a loaded model starts from zero LSTM states (_setup_model), as RecurrentPPO

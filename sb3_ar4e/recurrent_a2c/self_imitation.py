@@ -3,30 +3,29 @@
 Curiosity can lead an agent to a sparse goal by chance long before the policy gradient learns the way there:
 A2C uses each success once, in one rollout. Self-imitation keeps the agent's own past steps with their
 Monte-Carlo returns R and replays those whose return beat the current value, (R - V(s))+, so a rare success
-is learned from again and again. The loss is the paper's eq. 2-3:
+is learned from again and again, with the paper's eq. 2-3
+(:mod:`~sb3_ar4e.recurrent_a2c.self_imitation_update`):
 
     L_policy = -log pi(a|s) * (R - V(s))+        L_value = 1/2 * ((R - V(s))+)^2
 
 Here the replayed unit is one env's sequence of a rollout (``n_steps`` steps) with the LSTM states the
 rollout started it from, kept once every episode it touches has ended. The stored LSTM state is that of the
 policy that collected the sequence; it goes stale as the policy changes, as in any recurrent replay.
+The buffer saves to and loads from a ``.npz`` file, so that a resumed run replays what it had found.
 """
 
 from __future__ import annotations
 
+import json
+import os
 from typing import NamedTuple
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 from sb3_contrib.common.recurrent.type_aliases import RNNStates
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
-
-# the SIL paper's code: -log pi clipped at 5, losses averaged over at least 64 samples with (R - V)+ > 0
-MAX_NEGATIVE_LOG_PROB = 5.0
-MIN_VALID_SAMPLES = 64
 
 
 class SelfImitationSamples(NamedTuple):
@@ -216,72 +215,49 @@ class SelfImitationBuffer:
         """
         self.priorities[indices] = advantages.reshape(len(indices), self.n_steps).max(axis=1)
 
+    #: arrays of the stored sequences, as :meth:`save` writes them
+    STORED = ("observations", "actions", "returns", "episode_starts", "lstm_states", "priorities")
 
-def self_imitation_loss(
-    values: th.Tensor, log_prob: th.Tensor, samples: SelfImitationSamples
-) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-    """The SIL paper's policy and value losses on replayed steps, averaged over the steps whose return beat
-    their value (at least :data:`MIN_VALID_SAMPLES` of them, so a handful of steps cannot take a full step).
+    def save(self, path: str | os.PathLike) -> None:
+        """Write the stored sequences, their priorities, the write position and the sampling RNG to an ``.npz``
+        file. Sequences still waiting for their episode's end are left out: a loaded buffer's envs start anew.
 
-    :param values: V(s) of the replayed steps, with gradient
-    :param log_prob: log pi(a|s) of the replayed actions, with gradient
-    :param samples: the replayed sequences
-    :return: policy loss, value loss, and the clipped advantages (R - V)+ (detached)
-    """
-    advantages = (samples.returns - values).clamp(min=0.0)
-    n_valid = max(int((advantages > 0).sum()), MIN_VALID_SAMPLES)
-    negative_log_prob = (-log_prob).clamp(max=MAX_NEGATIVE_LOG_PROB)
-    policy_loss = (samples.weights * advantages.detach() * negative_log_prob).sum() / n_valid
-    value_loss = 0.5 * (samples.weights * advantages.square()).sum() / n_valid
-    return policy_loss, value_loss, advantages.detach()
+        :param path: the file to write (numpy adds ``.npz`` to a name without it)
+        """
+        stored = {name: getattr(self, name)[: self.size] for name in self.STORED}
+        rng_state = json.dumps(self.rng.bit_generator.state)
+        np.savez(path, **stored, pos=self.pos, size=self.size, rng_state=np.array(rng_state))
 
+    def load(self, path: str | os.PathLike) -> None:
+        """Replace the buffer's contents with what :meth:`save` wrote; the pending sequences are dropped.
 
-def self_imitation_step(
-    policy: RecurrentActorCriticPolicy,
-    buffer: SelfImitationBuffer,
-    n_sequences: int,
-    value_coef: float,
-    max_grad_norm: float,
-    value_head: th.nn.Module | None = None,
-) -> dict[str, float] | None:
-    """One gradient step of the policy's optimizer on ``n_sequences`` replayed sequences, then their new
-    priorities; nothing while no stored step beat its value.
-
-    :param policy: the recurrent actor-critic policy, with its optimizer
-    :param buffer: the self-imitation buffer
-    :param n_sequences: sequences per step
-    :param value_coef: weight of the value loss (SIL: 0.01)
-    :param max_grad_norm: the gradient norm is clipped to this value
-    :param value_head: the value the returns are compared with, on the critic's latent (the extrinsic value
-        head of :mod:`~sb3_ar4e.recurrent_a2c.extrinsic_value`); None: the policy's own value
-    :return: the losses, the share of replayed steps that still beat their value, and the buffer's size
-    """
-    samples = buffer.sample(n_sequences, policy.device)
-    if samples is None:
-        return None
-    actions = samples.actions
-    if isinstance(policy.action_space, spaces.Discrete):
-        actions = actions.long().flatten()
-    if value_head is None:
-        values, log_prob, _ = policy.evaluate_actions(
-            samples.observations, actions, samples.lstm_states, samples.episode_starts
-        )
-    else:
-        _, log_prob, _, latent_vf = policy.evaluate_sequences(  # type: ignore[operator]
-            samples.observations, actions, samples.lstm_states, samples.episode_starts
-        )
-        values = value_head(latent_vf)
-    policy_loss, value_loss, advantages = self_imitation_loss(values.flatten(), log_prob, samples)
-    loss = policy_loss + value_coef * value_loss
-
-    policy.optimizer.zero_grad()
-    loss.backward()
-    th.nn.utils.clip_grad_norm_(policy.parameters(), max_grad_norm)
-    policy.optimizer.step()
-    buffer.update_priorities(samples.indices, advantages.cpu().numpy())
-    return {
-        "sil_policy_loss": policy_loss.item(),
-        "sil_value_loss": value_loss.item(),
-        "sil_valid_fraction": (advantages > 0).float().mean().item(),
-        "sil_buffer_transitions": float(len(buffer) * buffer.n_steps),
-    }
+        :param path: an ``.npz`` file from :meth:`save`
+        :raises ValueError: naming the expected shapes when the file is of a buffer of another size, rollout
+            length, observation space or LSTM, or not a saved buffer at all; nothing is changed then
+        """
+        with np.load(path, allow_pickle=False) as saved:
+            missing = [name for name in (*self.STORED, "pos", "size", "rng_state") if name not in saved.files]
+            if missing:
+                raise ValueError(f"{path} is not a saved self-imitation buffer: it lacks {', '.join(missing)}")
+            size, pos = int(saved["size"]), int(saved["pos"])
+            arrays = {name: saved[name] for name in self.STORED}
+            rng_state = json.loads(str(saved["rng_state"]))
+        if not 0 <= pos < self.n_sequences or not 0 <= size <= self.n_sequences:
+            raise ValueError(
+                f"{path} holds {size} sequences (write position {pos}); this buffer holds at most "
+                f"{self.n_sequences} sequences of {self.n_steps} steps"
+            )
+        for name, array in arrays.items():
+            own = getattr(self, name)
+            expected = (size, *own.shape[1:])
+            if array.shape != expected or array.dtype != own.dtype:
+                raise ValueError(
+                    f"{path}: {name} is {array.dtype} of shape {array.shape}; this buffer expects {own.dtype} of "
+                    f"shape {expected}"
+                )
+        for name, array in arrays.items():
+            getattr(self, name)[:size] = array
+            getattr(self, name)[size:] = 0
+        self.pos, self.size = pos, size
+        self.pending = [[] for _ in range(self.n_envs)]
+        self.rng.bit_generator.state = rng_state

@@ -1,7 +1,7 @@
 """Self-imitation: sequences are stored once their episodes end, with the right Monte-Carlo returns, LSTM
 states and priorities; replay is by priority; the loss only pulls towards steps whose return beat the value;
-RecurrentA2C's self-imitation steps make the replayed actions more likely, and a saved model keeps the
-settings but not the buffer."""
+RecurrentA2C's self-imitation steps make the replayed actions more likely, a saved model keeps the settings
+but not the buffer, and the buffer saves and loads on its own."""
 
 from __future__ import annotations
 
@@ -11,12 +11,8 @@ import torch as th
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from sb3_ar4e import RecurrentA2C
-from sb3_ar4e.recurrent_a2c.self_imitation import (
-    MIN_VALID_SAMPLES,
-    SelfImitationSamples,
-    discounted_returns,
-    self_imitation_loss,
-)
+from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationSamples, discounted_returns
+from sb3_ar4e.recurrent_a2c.self_imitation_update import MIN_VALID_SAMPLES, self_imitation_loss
 
 from .recurrent_a2c_helpers import CueMemoryEnv, EpisodeClockEnv, collect_rollout
 
@@ -266,3 +262,49 @@ def test_rewards_or_values_of_another_shape_are_refused(make_vec_env) -> None:
     with pytest.raises(ValueError, match=r"values must have shape \(3, 2\), got \(3,\)"):
         model.self_imitation.add_rollout(model.rollout_buffer, model._last_episode_starts, values=np.zeros(3))
     assert len(model.self_imitation) == 0 and model.self_imitation.pending == [[], []]  # nothing half-added
+
+
+def test_a_saved_buffer_loads_into_a_new_model_with_its_sequences_priorities_and_draws(make_vec_env, tmp_path) -> None:
+    model = clock_model(make_vec_env, sil_buffer_size=12)  # 4 sequences of 3 steps: the FIFO wraps
+    model.learn(66)  # 33 steps per env: an episode runs from step 30
+    buffer = model.self_imitation
+    assert buffer is not None and len(buffer) == buffer.n_sequences == 4 and buffer.pending != [[], []]
+    model.save_self_imitation_buffer(tmp_path / "buffer.npz")
+    loaded = clock_model(make_vec_env, sil_buffer_size=12)
+    loaded.load_self_imitation_buffer(tmp_path / "buffer.npz")
+    copy = loaded.self_imitation
+    assert copy is not None and (len(copy), copy.pos) == (len(buffer), buffer.pos)
+    for name in buffer.STORED:
+        np.testing.assert_array_equal(getattr(copy, name), getattr(buffer, name), err_msg=name)
+    assert copy.pending == [[], []]  # their episodes do not go on in a loaded model's envs
+    drawn, drawn_again = buffer.sample(5, "cpu"), copy.sample(5, "cpu")
+    assert drawn is not None and drawn_again is not None
+    np.testing.assert_array_equal(drawn.indices, drawn_again.indices)  # the sampling RNG goes on where it was
+
+
+def test_a_buffer_of_another_shape_or_no_buffer_is_refused_and_nothing_changes(make_vec_env, tmp_path) -> None:
+    model = clock_model(make_vec_env)
+    model.learn(30)
+    model.save_self_imitation_buffer(tmp_path / "buffer.npz")
+    other = RecurrentA2C(
+        "MlpLstmPolicy",
+        make_vec_env(lambda: EpisodeClockEnv(episode_length=5), n_envs=2),
+        n_steps=5,
+        sil_updates=1,
+        sil_batch_size=5,
+        policy_kwargs=dict(lstm_hidden_size=4),
+    )
+    with pytest.raises(
+        ValueError,
+        match=r"observations is float32 of shape \(10, 3, 2\); this buffer expects "
+        r"float32 of shape \(10, 5, 2\)",
+    ):
+        other.load_self_imitation_buffer(tmp_path / "buffer.npz")
+    assert other.self_imitation is not None and len(other.self_imitation) == 0
+    np.savez(tmp_path / "other.npz", observations=np.zeros(3))
+    with pytest.raises(ValueError, match="is not a saved self-imitation buffer: it lacks actions"):
+        model.load_self_imitation_buffer(tmp_path / "other.npz")
+    assert model.self_imitation is not None and len(model.self_imitation) > 0
+    plain = RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), n_steps=5)
+    with pytest.raises(ValueError, match=r"no self-imitation buffer \(sil_updates=0\)"):
+        plain.save_self_imitation_buffer(tmp_path / "none.npz")
