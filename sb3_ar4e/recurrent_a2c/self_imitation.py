@@ -82,6 +82,9 @@ class SelfImitationBuffer:
     :param seed: seed of the sampling
     """
 
+    #: arrays of the stored sequences, as :meth:`save` writes them
+    STORED = ("observations", "actions", "returns", "episode_starts", "lstm_states", "priorities")
+
     def __init__(
         self,
         capacity: int,
@@ -214,9 +217,6 @@ class SelfImitationBuffer:
         :param advantages: (R - V)+ of their steps, shape (len(indices) * n_steps,)
         """
         self.priorities[indices] = advantages.reshape(len(indices), self.n_steps).max(axis=1)
-
-    #: arrays of the stored sequences, as :meth:`save` writes them
-    STORED = ("observations", "actions", "returns", "episode_starts", "lstm_states", "priorities")
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the stored sequences, their priorities, the write position and the sampling RNG to an ``.npz``
