@@ -142,6 +142,16 @@ def milestones(
     return "\n".join(lines)
 
 
+def full_windows(run: Path) -> list[dict]:
+    """A kept run's 50k windows, less the last one where the run stopped inside it: its few episodes would plot
+    as a full window's.
+
+    :param run: a kept run's folder
+    """
+    last_step = read_episodes(run / "episodes.csv")["step"][-1]
+    return [row for row in windows(run) if row["until_step"] <= last_step + WINDOW // 10]
+
+
 def figure(path: Path, prefixes: tuple[str, ...] = ("ar4e",)) -> Path:
     """Turn share, cells per episode over a random agent's and r_i turn/forward against steps, a line per run.
 
@@ -157,7 +167,7 @@ def figure(path: Path, prefixes: tuple[str, ...] = ("ar4e",)) -> Path:
     fig = Figure(figsize=(15, 4.2), layout="constrained")
     axes = fig.subplots(1, len(panels))
     for run in kept_runs(prefixes):
-        rows = windows(run)
+        rows = full_windows(run)
         for row in rows:
             cells = row["cells_per_episode"]
             row["cells_ratio"] = cells / RANDOM_CELLS[task(run)] if cells is not None else None
@@ -200,13 +210,10 @@ def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000)
             "markersize": 3,
         }
         drawn[arm] = drawn.get(arm, 0) + 1
-        rows = windows(run)
-        last_step = read_episodes(run / "episodes.csv")["step"][-1]
+        rows = full_windows(run)
         points, entropy = [], []
         for first in range(0, len(rows) - window // WINDOW + 1, window // WINDOW):
             group = rows[first : first + window // WINDOW]
-            if group[-1]["until_step"] > last_step + WINDOW // 10:
-                break  # a run stopped inside this window: its few episodes would plot as a full window's
             episodes = sum(row["episodes"] for row in group)
             if episodes:
                 wins = sum(row["success"] * row["episodes"] for row in group if row["success"] is not None)
