@@ -180,6 +180,8 @@ def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
             kwargs["sil_reward"] = config.sil_reward
         if config.intrinsic_returns != "episodic":
             kwargs["intrinsic_returns"] = config.intrinsic_returns
+        if config.extrinsic_gamma is not None:
+            kwargs["extrinsic_gamma"] = config.extrinsic_gamma
     kwargs.update(config.algo_kwargs)
     kwargs["policy_kwargs"] = {**policy_kwargs, **kwargs.get("policy_kwargs", {})}
     return kwargs

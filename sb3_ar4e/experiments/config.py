@@ -24,7 +24,11 @@ from sb3_ar4e.experiments.fields import (
 )
 from sb3_ar4e.experiments.labels import run_label
 from sb3_ar4e.experiments.presets import ADDED_FIELDS, PRESETS
-from sb3_ar4e.recurrent_a2c.validation import SELF_IMITATION_REWARDS, check_intrinsic_returns
+from sb3_ar4e.recurrent_a2c.validation import (
+    SELF_IMITATION_REWARDS,
+    check_extrinsic_gamma,
+    check_intrinsic_returns,
+)
 from sb3_ar4e.success_fade import SuccessFade
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
@@ -147,6 +151,10 @@ class TrainConfig:
         ``"extrinsic"``, returns of r_e alone against a value head of r_e, so that only reaching the goal is
         replayed (with curiosity from scratch it is what learned dense MyWayHome, docs/results.md). Needs
         ``sil_updates > 0``
+    :param extrinsic_gamma: discount of r_e's own returns where r_e has a value head of its own (``sil_reward=
+        "extrinsic"`` or ``intrinsic_returns="continuing"``), as RND's 0.999 for r_e against 0.99 for r_i; None
+        (default): ``gamma``. At 0.99 a goal 400 steps away returns 0.018 at the start, so self-imitation of a
+        late find imitates little but its last 100 steps
     :param intrinsic_returns: ``"episodic"`` (A3C's): r_i's return stops at an episode end, so ending at the goal
         also ends the curiosity reward; ``"continuing"``: it runs on into the next episode, with a value head of
         r_e beside the critic's of r_i (RND's non-episodic returns). Needs curiosity and ``RecurrentA2C``
@@ -211,6 +219,7 @@ class TrainConfig:
     lstm_hidden_size: int = 256
     sil_updates: int = 0
     sil_reward: str = "total"
+    extrinsic_gamma: float | None = None
     intrinsic_returns: str = "episodic"
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -244,6 +253,12 @@ class TrainConfig:
             )
         if self.sil_reward != "total" and not self.sil_updates:
             raise ValueError(f"sil_reward={self.sil_reward!r} picks what self-imitation replays: set sil_updates > 0")
+        if self.extrinsic_gamma is not None and self.algo != "recurrent_a2c":
+            raise ValueError(f"extrinsic_gamma is a RecurrentA2C option; got algo={self.algo!r}")
+        check_extrinsic_gamma(
+            self.extrinsic_gamma,
+            (self.sil_updates > 0 and self.sil_reward == "extrinsic") or self.intrinsic_returns == "continuing",
+        )
         if self.share_features and self.method != "ar4e":
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
         if self.lifelong_novelty and self.episodic_novelty is None:

@@ -28,6 +28,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "sil_reward": "total",
     "intrinsic_returns": "episodic",
     "success_fade": None,
+    "extrinsic_gamma": None,
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its
@@ -60,7 +61,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 # a run without curiosity takes none of these: it has no module, and no r_i to tell r_e from
-_CURIOSITY_ONLY = CURIOSITY_FIELDS | {"sil_reward", "intrinsic_returns"}
+_CURIOSITY_ONLY = CURIOSITY_FIELDS | {"sil_reward", "extrinsic_gamma", "intrinsic_returns"}
 
 
 def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:

@@ -32,6 +32,7 @@ from sb3_ar4e.recurrent_a2c.truncation import bootstrap_truncations
 from sb3_ar4e.recurrent_a2c.validation import (
     check_arguments,
     check_batch_size,
+    check_extrinsic_gamma,
     check_intrinsic_returns,
     check_self_imitation,
     check_spaces,
@@ -95,6 +96,10 @@ class RecurrentA2C(OnPolicyAlgorithm):
         compared with a value head of that reward alone
     :param sil_learning_starts: env steps (``num_timesteps``) before the first self-imitation step; 0 (the
         SIL paper's): from the first rollout
+    :param extrinsic_gamma: discount of r_e's own returns, where r_e has a value head of its own (with
+        ``sil_reward="extrinsic"`` or ``intrinsic_returns="continuing"``): the head's targets, its bootstrap at
+        timeouts and self-imitation's returns. None (default): ``gamma``. RND discounts r_e at 0.999 and r_i at
+        0.99: at 0.99 a goal 400 steps away is worth 0.99^400 = 0.018 at the start
     :param intrinsic_returns: ``"episodic"`` (default, A3C's): one critic of r_e + r_i, cut at episode ends;
         ``"continuing"``: the critic's return of r_i runs across episode ends and a value head of r_e is cut
         there (r_e from ``info["extrinsic_reward"]``; with self-imitation, needs ``sil_reward="extrinsic"``)
@@ -139,6 +144,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         sil_beta: float = 0.1,
         sil_reward: str = "total",
         sil_learning_starts: int = 0,
+        extrinsic_gamma: float | None = None,
         intrinsic_returns: str = "episodic",
         use_sde: bool = False,
         sde_sample_freq: int = -1,
@@ -185,7 +191,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self.sil_updates, self.sil_batch_size, self.sil_buffer_size = sil_updates, sil_batch_size, sil_buffer_size
         self.sil_value_coef, self.sil_alpha, self.sil_beta = sil_value_coef, sil_alpha, sil_beta
         self.sil_reward, self.sil_learning_starts = sil_reward, sil_learning_starts
-        self.intrinsic_returns = intrinsic_returns
+        self.intrinsic_returns, self.extrinsic_gamma = intrinsic_returns, extrinsic_gamma
         self._extrinsic_rewards: np.ndarray | None = None  # r_e of the rollout, for the extrinsic value head
         self.self_imitation: SelfImitationBuffer | None = None
         self._last_lstm_states: RNNStates | None = None
@@ -205,6 +211,10 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.sil_learning_starts,
         )
         check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
+        has_extrinsic_head = (self.sil_updates > 0 and self.sil_reward == "extrinsic") or (
+            self.intrinsic_returns == "continuing"
+        )
+        check_extrinsic_gamma(self.extrinsic_gamma, has_extrinsic_head)
         if self.intrinsic_returns == "continuing":
             # in the buffer, so that a callback recomputing the returns (AR4ECallback's deferred r_i) keeps them
             self.rollout_buffer_kwargs = {**self.rollout_buffer_kwargs, "continuing_returns": True}
@@ -225,14 +235,19 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 self.observation_space,
                 self.rollout_buffer.action_dim,
                 (lstm.num_layers, lstm.hidden_size),
-                gamma=self.gamma,
+                gamma=self._extrinsic_gamma if self.sil_reward == "extrinsic" else self.gamma,
                 alpha=self.sil_alpha,
                 beta=self.sil_beta,
                 seed=self.seed,
             )
-        if (self.sil_updates > 0 and self.sil_reward == "extrinsic") or self.intrinsic_returns == "continuing":
+        if has_extrinsic_head:
             self._extrinsic_rewards = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
             add_extrinsic_value_head(self.policy, self.lr_schedule(1))
+
+    @property
+    def _extrinsic_gamma(self) -> float:
+        """The discount of r_e's own returns: ``extrinsic_gamma``, or ``gamma`` where it is None."""
+        return self.gamma if self.extrinsic_gamma is None else self.extrinsic_gamma
 
     def collect_rollouts(
         self,
@@ -294,7 +309,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
                     # the critic's reward is r_i alone, whose stream an episode end does not stop
                     rewards = rewards - extrinsic
                 head = extrinsic_value_head(self.policy)
-                bootstrap_truncations(self.policy, extrinsic, dones, infos, lstm_states, self.gamma, head)
+                bootstrap_truncations(self.policy, extrinsic, dones, infos, lstm_states, self._extrinsic_gamma, head)
                 self._extrinsic_rewards[n_steps - 1] = extrinsic
             if self.intrinsic_returns != "continuing":
                 bootstrap_truncations(self.policy, rewards, dones, infos, lstm_states, self.gamma)
@@ -345,7 +360,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 self._last_obs,  # type: ignore[arg-type]
                 self._last_lstm_states,
                 self._last_episode_starts,  # type: ignore[arg-type]
-                self.gamma,
+                self._extrinsic_gamma,
             )
             extrinsic_fit = ExtrinsicValueFit(head, targets)
         n_batches = 0

@@ -91,6 +91,30 @@ def check_intrinsic_returns(intrinsic_returns: str, sil_updates: int, sil_reward
         )
 
 
+def check_extrinsic_gamma(extrinsic_gamma: float | None, has_extrinsic_head: bool) -> None:
+    """Raise a ValueError for an ``extrinsic_gamma`` outside (0, 1], or one given where r_e has no value head of
+    its own to discount for.
+
+    :param extrinsic_gamma: the discount of r_e's own returns (None: gamma)
+    :param has_extrinsic_head: whether the run has a value head of r_e (``sil_reward="extrinsic"`` with
+        self-imitation on, or ``intrinsic_returns="continuing"``)
+    """
+    if extrinsic_gamma is None:
+        return
+    if (
+        isinstance(extrinsic_gamma, bool)
+        or not isinstance(extrinsic_gamma, (int, float))
+        or not 0 < extrinsic_gamma <= 1
+    ):
+        raise ValueError(f"RecurrentA2C's extrinsic_gamma must be a number in (0, 1] or None, got {extrinsic_gamma!r}")
+    if not has_extrinsic_head:
+        raise ValueError(
+            "RecurrentA2C's extrinsic_gamma discounts the returns of r_e's own value head, which only "
+            "sil_reward='extrinsic' (with sil_updates > 0) or intrinsic_returns='continuing' has: set one of "
+            "them, or change gamma instead"
+        )
+
+
 def _check_count(name: str, value: int, meaning: str) -> None:
     """Raise a ValueError naming ``name`` unless ``value`` is an int >= 0 (a bool is refused)."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:

@@ -73,3 +73,19 @@ def test_continuing_intrinsic_returns_reach_recurrent_a2c_and_need_curiosity():
         TrainConfig(intrinsic_returns="continuing", sil_updates=2)
     saved = {k: v for k, v in TrainConfig().to_dict().items() if k != "intrinsic_returns"}
     assert TrainConfig.from_saved(saved).intrinsic_returns == "episodic"
+
+
+def test_extrinsic_gamma_reaches_recurrent_a2c_and_needs_a_head_of_r_e():
+    from sb3_ar4e.experiments.builders import algorithm_kwargs
+
+    config = TrainConfig(sil_updates=2, sil_reward="extrinsic", extrinsic_gamma=0.999)
+    assert algorithm_kwargs(config)["extrinsic_gamma"] == 0.999
+    assert "extrinsic_gamma" not in algorithm_kwargs(TrainConfig(sil_updates=2, sil_reward="extrinsic"))
+    with pytest.raises(ValueError, match=r"only sil_reward='extrinsic' \(with sil_updates > 0\) or intrinsic_"):
+        TrainConfig(sil_updates=2, extrinsic_gamma=0.999)
+    with pytest.raises(ValueError, match=r"extrinsic_gamma is a RecurrentA2C option; got algo='ppo'"):
+        TrainConfig(algo="ppo", extrinsic_gamma=0.999)
+    with pytest.raises(ValueError, match=r"extrinsic_gamma must be a number, got 'high'"):
+        TrainConfig(sil_updates=2, sil_reward="extrinsic", extrinsic_gamma="high")
+    saved = {k: v for k, v in config.to_dict().items() if k != "extrinsic_gamma"}
+    assert TrainConfig.from_saved(saved).extrinsic_gamma is None

@@ -121,3 +121,42 @@ def test_a_policy_without_the_critic_latent_is_refused(make_vec_env) -> None:
         RecurrentA2C(
             RecurrentActorCriticPolicy, make_vec_env(CueMemoryEnv), n_steps=4, sil_updates=1, sil_reward="extrinsic"
         )
+
+
+def test_extrinsic_gamma_discounts_the_head_and_self_imitation_while_gamma_discounts_the_critic(make_vec_env) -> None:
+    env = CuriosityBonus(make_vec_env(lambda: EpisodeClockEnv(episode_length=2), n_envs=2))
+    model = RecurrentA2C(
+        "MlpLstmPolicy",
+        env,
+        n_steps=3,
+        learning_rate=1e-2,
+        gamma=0.5,
+        extrinsic_gamma=0.9,
+        sil_updates=1,
+        sil_batch_size=3,
+        sil_reward="extrinsic",
+        policy_kwargs=dict(lstm_hidden_size=8),
+        seed=0,
+    )
+    model.learn(3 * 2 * 300)
+    total, extrinsic = values_at_start(model)
+    assert total == pytest.approx(0.5 + 0.5 * 1.5, abs=0.1)  # r_e + r_i = 0.5, then 1.5, at gamma
+    assert extrinsic == pytest.approx(0.9 * 1.0, abs=0.1)  # r_e = 0, then 1, at extrinsic_gamma
+    buffer = model.self_imitation
+    assert buffer is not None
+    # an episode's first step has the return 0.9, its second 1.0
+    np.testing.assert_allclose(np.unique(buffer.returns[: len(buffer)].round(6)), [0.9, 1.0])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(extrinsic_gamma=0.999), r"extrinsic_gamma discounts the returns of r_e's own value head"),
+        (dict(extrinsic_gamma=0.999, sil_reward="extrinsic"), r"extrinsic_gamma discounts"),  # no self-imitation
+        (dict(extrinsic_gamma=1.5, sil_updates=1, sil_reward="extrinsic"), r"in \(0, 1\] or None, got 1.5"),
+        (dict(extrinsic_gamma=True, sil_updates=1, sil_reward="extrinsic"), r"in \(0, 1\] or None, got True"),
+    ],
+)
+def test_extrinsic_gamma_without_a_head_or_out_of_range_is_refused(make_vec_env, kwargs, match) -> None:
+    with pytest.raises(ValueError, match=match):
+        RecurrentA2C("MlpLstmPolicy", make_vec_env(CueMemoryEnv), n_steps=4, **kwargs)
