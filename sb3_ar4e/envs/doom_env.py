@@ -265,6 +265,17 @@ class DoomEnv(gym.Env[np.ndarray, np.int64]):
             self._game.close()
 
 
+def check_living_reward(living_reward: Any) -> float:
+    """:return: ``living_reward`` as a float
+
+    :param living_reward: reward per tic
+    :raises ValueError: for a non-number (a bool included)
+    """
+    if isinstance(living_reward, bool) or not isinstance(living_reward, (int, float)):
+        raise ValueError(f"living_reward must be a number (reward per tic), got {living_reward!r}")
+    return float(living_reward)
+
+
 def _parse_obs_size(obs_size: int | tuple[int, int]) -> tuple[int, int]:
     size = (obs_size, obs_size) if isinstance(obs_size, (int, np.integer)) else tuple(obs_size)
     if len(size) != 2 or not all(isinstance(s, (int, np.integer)) and s > 0 for s in size):

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from sb3_ar4e.envs.doom_env import DEFAULT_ACTIONS, EPISODE_TIMEOUT_TICS, DoomEnv
+from sb3_ar4e.envs.doom_env import DEFAULT_ACTIONS, EPISODE_TIMEOUT_TICS, DoomEnv, check_living_reward
 from sb3_ar4e.envs.maze import maze_wad_path
 from sb3_ar4e.envs.vizdoom_import import import_vizdoom
 
@@ -62,10 +62,8 @@ class MazeEnv(DoomEnv):
         if isinstance(goal_radius, bool) or not isinstance(goal_radius, (int, float)) or not goal_radius > 32:
             # The column stops the player 32 units (its radius plus the player's) from the goal point.
             raise ValueError(f"goal_radius must be a number of map units over 32, got {goal_radius!r}")
-        if isinstance(living_reward, bool) or not isinstance(living_reward, (int, float)):
-            raise ValueError(f"living_reward must be a number, got {living_reward!r}")
         self.goal_radius = float(goal_radius)
-        self.living_reward = float(living_reward)
+        self.living_reward = check_living_reward(living_reward)
         self._wad, self.layout = maze_wad_path(size, maze_seed, cache_dir)
         self.size = (self.layout.rows, self.layout.cols)
         self.maze_seed = self.layout.seed

@@ -13,6 +13,7 @@ from sb3_ar4e.envs.doom_env import (
     NEAR_GOAL_UNITS,
     NOOP,
     DoomEnv,
+    check_living_reward,
 )
 from sb3_ar4e.envs.settings import SPAWN_RANGES, normalize_setting
 from sb3_ar4e.envs.vizdoom_import import import_vizdoom
@@ -36,7 +37,8 @@ class MyWayHomeEnv(DoomEnv):
     engine's screen with ``cv2.INTER_AREA`` (it averages the source pixels under each target pixel,
     so thin walls and edges stay visible instead of aliasing as with nearest or bilinear).
     Each action is held for ``frame_skip`` tics. The reward is the scenario's: +1 at the armour plus
-    its living reward of -0.0001 per tic (kept as in the ICM and AR4E experiments). An episode
+    its living reward of -0.0001 per tic (kept by default as the scenario defines it; the ICM reference's env
+    drops it, ``living_reward=0``). An episode
     terminates at the armour (``info["success"]`` True) and is truncated after
     ``episode_timeout`` tics; the timeout is counted here instead of by the engine so that the last
     observation of a truncated episode is a real frame, which SB3 bootstraps from.
@@ -57,6 +59,7 @@ class MyWayHomeEnv(DoomEnv):
     :param screen_resolution: engine screen, a ``vizdoom.ScreenResolution`` name
     :param episode_timeout: tics after which an episode is truncated
     :param wad_path: WAD to load instead of the setting's (e.g. from ``patched_wad_path``)
+    :param living_reward: reward per tic instead of the scenario's -0.0001; None (default) keeps the scenario's
     """
 
     task_name = "MyWayHome"
@@ -72,9 +75,11 @@ class MyWayHomeEnv(DoomEnv):
         screen_resolution: str = "RES_160X120",
         episode_timeout: int = EPISODE_TIMEOUT_TICS,
         wad_path: str | Path | None = None,
+        living_reward: float | None = None,
     ) -> None:
         import_vizdoom()  # a missing vizdoom is reported before a bad setting
         self.setting = normalize_setting(setting)
+        self.living_reward = None if living_reward is None else check_living_reward(living_reward)
         self._wad_override = Path(wad_path) if wad_path is not None else None
         super().__init__(
             render_mode=render_mode,
@@ -98,6 +103,8 @@ class MyWayHomeEnv(DoomEnv):
     def _configure_game(self, game: Any, vizdoom: Any) -> None:
         # The shipped config: skill 5, living reward -0.0001, 10 start tics, no HUD.
         game.load_config(str(Path(vizdoom.scenarios_path) / SHIPPED_CFG_NAME))
+        if self.living_reward is not None:
+            game.set_living_reward(self.living_reward)
 
     def _episode_outcome(self) -> tuple[bool, bool, float]:
         # The engine timeout is off, so a finished episode means the map exit at the armour.

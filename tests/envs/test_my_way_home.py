@@ -237,3 +237,12 @@ def test_the_engine_leaves_the_working_directory_alone(make_env: Callable, tmp_p
     env.close()
     assert list(tmp_path.iterdir()) == [] and os.getcwd() == str(tmp_path)
     assert (engine_home() / "_vizdoom.ini").is_file()  # the engine's ini and _vizdoom/ live in the cache
+
+
+def test_living_reward_replaces_the_scenarios(make_env: Callable) -> None:
+    env = make_env("very_sparse", living_reward=0.0)
+    env.reset(seed=0)
+    rewards = [env.step(NOOP)[1] for _ in range(3)]
+    assert rewards == [0.0, 0.0, 0.0]  # the reference's env without the living penalty
+    with pytest.raises(ValueError, match=r"living_reward must be a number \(reward per tic\), got 'none'"):
+        MyWayHomeEnv("dense", living_reward="none")
