@@ -25,6 +25,9 @@ WINDOW_SCALARS: tuple[str, ...] = (
     "curiosity/feature_norm",
     "curiosity/relative_forward_error",
     "train/entropy_loss",
+    # self-imitation's pull: its loss, and the share of replayed steps whose return still beat their value
+    "train/sil_policy_loss",
+    "train/sil_valid_fraction",
 )
 
 

@@ -5,9 +5,10 @@ import shutil
 
 import pytest
 
-from sb3_ar4e.experiments import summary
+from sb3_ar4e.experiments import summary, train
 from sb3_ar4e.experiments.episodes import read_episodes
 from sb3_ar4e.experiments.summary import window_rows, write_summary
+from tests.experiments.conftest import tiny_config
 
 
 def test_a_finished_run_has_a_summary_with_the_curiosity_diagnostics(trained_run):
@@ -21,6 +22,15 @@ def test_a_finished_run_has_a_summary_with_the_curiosity_diagnostics(trained_run
         assert window[tag] is not None and window[tag] >= 0
     assert window["curiosity/intrinsic_reward_by_action/MOVE_FORWARD"] > 0
     assert window["cells_per_episode"] >= 1
+
+
+def test_a_self_imitation_run_has_its_pull_in_the_summary(tmp_path, trained_run):
+    run = train(tiny_config(tmp_path, sil_updates=2, n_steps=10), progress="none")
+    (window,) = json.loads((run / "summary.json").read_text())["windows"]
+    assert window["train/sil_policy_loss"] > 0
+    assert 0 < window["train/sil_valid_fraction"] <= 1
+    (plain,) = json.loads((trained_run / "summary.json").read_text())["windows"]
+    assert "train/sil_policy_loss" not in plain  # no self-imitation, no such scalar
 
 
 def test_windows_split_episodes_by_the_step_they_ended(trained_run):
