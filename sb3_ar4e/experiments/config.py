@@ -28,6 +28,7 @@ from sb3_ar4e.recurrent_a2c.validation import (
     SELF_IMITATION_REWARDS,
     check_extrinsic_gamma,
     check_intrinsic_returns,
+    has_extrinsic_value_head,
 )
 from sb3_ar4e.success_fade import SuccessFade
 
@@ -256,8 +257,7 @@ class TrainConfig:
         if self.extrinsic_gamma is not None and self.algo != "recurrent_a2c":
             raise ValueError(f"extrinsic_gamma is a RecurrentA2C option; got algo={self.algo!r}")
         check_extrinsic_gamma(
-            self.extrinsic_gamma,
-            (self.sil_updates > 0 and self.sil_reward == "extrinsic") or self.intrinsic_returns == "continuing",
+            self.extrinsic_gamma, has_extrinsic_value_head(self.sil_updates, self.sil_reward, self.intrinsic_returns)
         )
         if self.share_features and self.method != "ar4e":
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")

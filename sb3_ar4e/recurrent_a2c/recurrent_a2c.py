@@ -36,6 +36,7 @@ from sb3_ar4e.recurrent_a2c.validation import (
     check_intrinsic_returns,
     check_self_imitation,
     check_spaces,
+    has_extrinsic_value_head,
 )
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
@@ -211,9 +212,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.sil_learning_starts,
         )
         check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
-        has_extrinsic_head = (self.sil_updates > 0 and self.sil_reward == "extrinsic") or (
-            self.intrinsic_returns == "continuing"
-        )
+        has_extrinsic_head = has_extrinsic_value_head(self.sil_updates, self.sil_reward, self.intrinsic_returns)
         check_extrinsic_gamma(self.extrinsic_gamma, has_extrinsic_head)
         if self.intrinsic_returns == "continuing":
             # in the buffer, so that a callback recomputing the returns (AR4ECallback's deferred r_i) keeps them

@@ -91,6 +91,17 @@ def check_intrinsic_returns(intrinsic_returns: str, sil_updates: int, sil_reward
         )
 
 
+def has_extrinsic_value_head(sil_updates: int, sil_reward: str, intrinsic_returns: str) -> bool:
+    """:return: whether RecurrentA2C gives r_e a value head of its own (self-imitation of r_e, or continuing
+        intrinsic returns)
+
+    :param sil_updates: self-imitation gradient steps per rollout
+    :param sil_reward: what self-imitation's returns are of
+    :param intrinsic_returns: one of :data:`~sb3_ar4e.recurrent_a2c.intrinsic_returns.INTRINSIC_RETURNS`
+    """
+    return (sil_updates > 0 and sil_reward == "extrinsic") or intrinsic_returns == "continuing"
+
+
 def check_extrinsic_gamma(extrinsic_gamma: float | None, has_extrinsic_head: bool) -> None:
     """Raise a ValueError for an ``extrinsic_gamma`` outside (0, 1], or one given where r_e has no value head of
     its own to discount for.
