@@ -97,6 +97,10 @@ class RecurrentA2C(OnPolicyAlgorithm):
         compared with a value head of that reward alone
     :param sil_learning_starts: env steps (``num_timesteps``) before the first self-imitation step; 0 (the
         SIL paper's): from the first rollout
+    :param sil_timeout_bootstrap: whether self-imitation's returns of an episode cut by a time limit take the
+        value's bootstrap there, gamma * V(s_T) (True, default), or stop at the cut (False: a timed-out episode
+        returns what it collected). With a goal reward and no living reward, False makes a failed episode's
+        return exactly 0, so that only reaching the goal is imitated, not the value's own estimate
     :param extrinsic_gamma: discount of r_e's own returns, where r_e has a value head of its own (with
         ``sil_reward="extrinsic"`` or ``intrinsic_returns="continuing"``): the head's targets, its bootstrap at
         timeouts and self-imitation's returns. None (default): ``gamma``. RND discounts r_e at 0.999 and r_i at
@@ -145,6 +149,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         sil_beta: float = 0.1,
         sil_reward: str = "total",
         sil_learning_starts: int = 0,
+        sil_timeout_bootstrap: bool = True,
         extrinsic_gamma: float | None = None,
         intrinsic_returns: str = "episodic",
         use_sde: bool = False,
@@ -192,9 +197,12 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self.sil_updates, self.sil_batch_size, self.sil_buffer_size = sil_updates, sil_batch_size, sil_buffer_size
         self.sil_value_coef, self.sil_alpha, self.sil_beta = sil_value_coef, sil_alpha, sil_beta
         self.sil_reward, self.sil_learning_starts = sil_reward, sil_learning_starts
+        self.sil_timeout_bootstrap = sil_timeout_bootstrap
         self.intrinsic_returns, self.extrinsic_gamma = intrinsic_returns, extrinsic_gamma
         self._extrinsic_rewards: np.ndarray | None = None  # r_e of the rollout, for the extrinsic value head
         self.self_imitation: SelfImitationBuffer | None = None
+        # what the timeout bootstrap added to self-imitation's rewards, taken off them where it is unwanted
+        self._sil_timeout_values: np.ndarray | None = None
         self._last_lstm_states: RNNStates | None = None
         if _init_setup_model:
             self._setup_model()
@@ -210,6 +218,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.n_steps,
             self.sil_reward,
             self.sil_learning_starts,
+            self.sil_timeout_bootstrap,
         )
         check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
         has_extrinsic_head = has_extrinsic_value_head(self.sil_updates, self.sil_reward, self.intrinsic_returns)
@@ -239,6 +248,8 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 beta=self.sil_beta,
                 seed=self.seed,
             )
+            if not self.sil_timeout_bootstrap:
+                self._sil_timeout_values = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
         if has_extrinsic_head:
             self._extrinsic_rewards = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
             add_extrinsic_value_head(self.policy, self.lr_schedule(1))
@@ -308,10 +319,15 @@ class RecurrentA2C(OnPolicyAlgorithm):
                     # the critic's reward is r_i alone, whose stream an episode end does not stop
                     rewards = rewards - extrinsic
                 head = extrinsic_value_head(self.policy)
-                bootstrap_truncations(self.policy, extrinsic, dones, infos, lstm_states, self._extrinsic_gamma, head)
+                extrinsic_bootstrap = bootstrap_truncations(
+                    self.policy, extrinsic, dones, infos, lstm_states, self._extrinsic_gamma, head
+                )
                 self._extrinsic_rewards[n_steps - 1] = extrinsic
             if self.intrinsic_returns != "continuing":
-                bootstrap_truncations(self.policy, rewards, dones, infos, lstm_states, self.gamma)
+                total_bootstrap = bootstrap_truncations(self.policy, rewards, dones, infos, lstm_states, self.gamma)
+            if self._sil_timeout_values is not None:
+                extrinsic_sil = self.sil_reward == "extrinsic"
+                self._sil_timeout_values[n_steps - 1] = extrinsic_bootstrap if extrinsic_sil else total_bootstrap
 
             rollout_buffer.add(
                 self._last_obs,  # type: ignore[arg-type]
@@ -405,11 +421,14 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 totals[name] += value.item()
 
         if self.self_imitation is not None:
+            # r_e's returns with sil_reward="extrinsic" (continuing returns refuse "total"), else the rollout's
+            rewards = self.rollout_buffer.rewards if self._extrinsic_rewards is None else self._extrinsic_rewards
+            if self._sil_timeout_values is not None:
+                rewards = rewards - self._sil_timeout_values
             self.self_imitation.add_rollout(
                 self.rollout_buffer,
                 self._last_episode_starts,  # type: ignore[arg-type]
-                # both None unless sil_reward="extrinsic" (continuing returns refuse "total")
-                rewards=self._extrinsic_rewards,
+                rewards=rewards,
                 values=None if extrinsic_fit is None else extrinsic_fit.rollout_values(self.n_envs),
             )
             if self.num_timesteps >= self.sil_learning_starts:
@@ -490,4 +509,10 @@ class RecurrentA2C(OnPolicyAlgorithm):
 
     def _excluded_save_params(self) -> list[str]:
         # tensors, not pickled: a loaded model starts from zero LSTM states (_setup_model), as RecurrentPPO
-        return [*super()._excluded_save_params(), "_last_lstm_states", "self_imitation", "_extrinsic_rewards"]
+        return [
+            *super()._excluded_save_params(),
+            "_last_lstm_states",
+            "self_imitation",
+            "_extrinsic_rewards",
+            "_sil_timeout_values",
+        ]

@@ -21,7 +21,7 @@ def bootstrap_truncations(
     lstm_states: RNNStates,
     gamma: float,
     value_head: nn.Module | None = None,
-) -> None:
+) -> np.ndarray:
     """Add ``gamma * V(true last observation)`` to the reward of every time-limit truncation of a step,
     reading the value with the LSTM state after the step.
 
@@ -33,14 +33,16 @@ def bootstrap_truncations(
     :param gamma: discount factor
     :param value_head: a head on the critic's latent whose value to take (the extrinsic value head, for
         ``rewards`` of r_e); None: the critic's
+    :return: what was added to each env's reward (0 where its episode did not end by truncation)
     """
     truncated = [
         idx
         for idx, done in enumerate(dones)
         if done and infos[idx].get("terminal_observation") is not None and infos[idx].get("TimeLimit.truncated")
     ]
+    added = np.zeros(len(dones), dtype=np.float32)
     if not truncated:
-        return
+        return added
     terminal_obs = np.stack([infos[idx]["terminal_observation"] for idx in truncated])
     terminal_states = tuple(state[:, truncated] for state in lstm_states.vf)
     terminal_obs_tensor = policy.obs_to_tensor(terminal_obs)[0]
@@ -51,4 +53,6 @@ def bootstrap_truncations(
         else:
             _, latent_vf, _ = policy._latents(terminal_obs_tensor, terminal_states, episode_starts)  # type: ignore[operator]
             terminal_values = value_head(latent_vf)
-    rewards[truncated] += gamma * terminal_values.flatten().cpu().numpy()
+    added[truncated] = gamma * terminal_values.flatten().cpu().numpy()
+    rewards[truncated] += added[truncated]
+    return added

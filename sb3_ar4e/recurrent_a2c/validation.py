@@ -133,7 +133,13 @@ def _check_count(name: str, value: int, meaning: str) -> None:
 
 
 def check_self_imitation(
-    updates: int, batch_size: int, buffer_size: int, n_steps: int, reward: str = "total", learning_starts: int = 0
+    updates: int,
+    batch_size: int,
+    buffer_size: int,
+    n_steps: int,
+    reward: str = "total",
+    learning_starts: int = 0,
+    timeout_bootstrap: bool = True,
 ) -> None:
     """Raise a ValueError for a negative number of self-imitation updates or start step, an unknown reward,
     or (when they are on) a batch that is not whole sequences of ``n_steps`` or a buffer smaller than one batch.
@@ -144,11 +150,14 @@ def check_self_imitation(
     :param n_steps: steps per env in a rollout (the length of a replayed sequence)
     :param reward: one of :data:`SELF_IMITATION_REWARDS`
     :param learning_starts: env steps before the first self-imitation step
+    :param timeout_bootstrap: whether the returns of a timed-out episode take the value's bootstrap
     """
     _check_count("sil_updates", updates, "0: no self-imitation")
     if reward not in SELF_IMITATION_REWARDS:
         raise ValueError(f"RecurrentA2C's sil_reward must be one of {SELF_IMITATION_REWARDS}, got {reward!r}")
     _check_count("sil_learning_starts", learning_starts, "env steps before self-imitation starts")
+    if not isinstance(timeout_bootstrap, bool):
+        raise ValueError(f"RecurrentA2C's sil_timeout_bootstrap must be True or False, got {timeout_bootstrap!r}")
     if updates == 0:
         return
     if not isinstance(batch_size, int) or batch_size < n_steps or batch_size % n_steps:
