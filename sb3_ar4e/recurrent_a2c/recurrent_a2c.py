@@ -26,9 +26,9 @@ from sb3_ar4e.recurrent_a2c.extrinsic_value import (
     extrinsic_value_head,
 )
 from sb3_ar4e.recurrent_a2c.policies import CnnLstmPolicy, MlpLstmPolicy
+from sb3_ar4e.recurrent_a2c.rollout_rewards import RolloutRewards
 from sb3_ar4e.recurrent_a2c.self_imitation import SelfImitationBuffer
 from sb3_ar4e.recurrent_a2c.self_imitation_update import self_imitation_step
-from sb3_ar4e.recurrent_a2c.truncation import bootstrap_truncations
 from sb3_ar4e.recurrent_a2c.validation import (
     check_arguments,
     check_batch_size,
@@ -199,10 +199,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self.sil_reward, self.sil_learning_starts = sil_reward, sil_learning_starts
         self.sil_timeout_bootstrap = sil_timeout_bootstrap
         self.intrinsic_returns, self.extrinsic_gamma = intrinsic_returns, extrinsic_gamma
-        self._extrinsic_rewards: np.ndarray | None = None  # r_e of the rollout, for the extrinsic value head
         self.self_imitation: SelfImitationBuffer | None = None
-        # what the timeout bootstrap added to self-imitation's rewards, taken off them where it is unwanted
-        self._sil_timeout_values: np.ndarray | None = None
         self._last_lstm_states: RNNStates | None = None
         if _init_setup_model:
             self._setup_model()
@@ -248,11 +245,21 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 beta=self.sil_beta,
                 seed=self.seed,
             )
-            if not self.sil_timeout_bootstrap:
-                self._sil_timeout_values = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
+        self._rollout_rewards = RolloutRewards(
+            self.n_steps,
+            self.n_envs,
+            extrinsic=has_extrinsic_head,
+            continuing=self.intrinsic_returns == "continuing",
+            sil_reward=self.sil_reward if self.sil_updates > 0 else None,
+            sil_timeout_bootstrap=self.sil_timeout_bootstrap,
+        )
         if has_extrinsic_head:
-            self._extrinsic_rewards = np.zeros((self.n_steps, self.n_envs), dtype=np.float32)
             add_extrinsic_value_head(self.policy, self.lr_schedule(1))
+
+    @property
+    def _extrinsic_rewards(self) -> np.ndarray | None:
+        """r_e of the last rollout, bootstrapped with its own head at truncations; None without that head."""
+        return self._rollout_rewards.extrinsic
 
     @property
     def _extrinsic_gamma(self) -> float:
@@ -313,21 +320,9 @@ class RecurrentA2C(OnPolicyAlgorithm):
             if isinstance(self.action_space, spaces.Discrete):
                 actions = actions.reshape(-1, 1)
 
-            if self._extrinsic_rewards is not None:  # before the truncation bootstrap adds a value to rewards
-                extrinsic = np.array([info.get("extrinsic_reward", r) for info, r in zip(infos, rewards, strict=True)])
-                if self.intrinsic_returns == "continuing":
-                    # the critic's reward is r_i alone, whose stream an episode end does not stop
-                    rewards = rewards - extrinsic
-                head = extrinsic_value_head(self.policy)
-                extrinsic_bootstrap = bootstrap_truncations(
-                    self.policy, extrinsic, dones, infos, lstm_states, self._extrinsic_gamma, head
-                )
-                self._extrinsic_rewards[n_steps - 1] = extrinsic
-            if self.intrinsic_returns != "continuing":
-                total_bootstrap = bootstrap_truncations(self.policy, rewards, dones, infos, lstm_states, self.gamma)
-            if self._sil_timeout_values is not None:
-                extrinsic_sil = self.sil_reward == "extrinsic"
-                self._sil_timeout_values[n_steps - 1] = extrinsic_bootstrap if extrinsic_sil else total_bootstrap
+            rewards = self._rollout_rewards.add(
+                n_steps - 1, self.policy, rewards, dones, infos, lstm_states, self.gamma, self._extrinsic_gamma
+            )
 
             rollout_buffer.add(
                 self._last_obs,  # type: ignore[arg-type]
@@ -421,14 +416,10 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 totals[name] += value.item()
 
         if self.self_imitation is not None:
-            # r_e's returns with sil_reward="extrinsic" (continuing returns refuse "total"), else the rollout's
-            rewards = self.rollout_buffer.rewards if self._extrinsic_rewards is None else self._extrinsic_rewards
-            if self._sil_timeout_values is not None:
-                rewards = rewards - self._sil_timeout_values
             self.self_imitation.add_rollout(
                 self.rollout_buffer,
                 self._last_episode_starts,  # type: ignore[arg-type]
-                rewards=rewards,
+                rewards=self._rollout_rewards.self_imitation_rewards(self.rollout_buffer.rewards),
                 values=None if extrinsic_fit is None else extrinsic_fit.rollout_values(self.n_envs),
             )
             if self.num_timesteps >= self.sil_learning_starts:
@@ -513,6 +504,5 @@ class RecurrentA2C(OnPolicyAlgorithm):
             *super()._excluded_save_params(),
             "_last_lstm_states",
             "self_imitation",
-            "_extrinsic_rewards",
-            "_sil_timeout_values",
+            "_rollout_rewards",
         ]
