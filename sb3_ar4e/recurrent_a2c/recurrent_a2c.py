@@ -101,6 +101,10 @@ class RecurrentA2C(OnPolicyAlgorithm):
         value's bootstrap there, gamma * V(s_T) (True, default), or stop at the cut (False: a timed-out episode
         returns what it collected). With a goal reward and no living reward, False makes a failed episode's
         return exactly 0, so that only reaching the goal is imitated, not the value's own estimate
+    :param sil_replay: which sequences self-imitation keeps: ``"beating"`` (default) all, drawn by how far their
+        return beat the value, a sequence the value caught up with is not drawn again; ``"rewarded"`` (the SIL
+        paper's code) only those with a positive reward ahead, with a priority floor of 1e-6, so that a success
+        stays in the replay after the value caught up with it. Needs ``sil_timeout_bootstrap=False``
     :param extrinsic_gamma: discount of r_e's own returns, where r_e has a value head of its own (with
         ``sil_reward="extrinsic"`` or ``intrinsic_returns="continuing"``): the head's targets, its bootstrap at
         timeouts and self-imitation's returns. None (default): ``gamma``. RND discounts r_e at 0.999 and r_i at
@@ -150,6 +154,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         sil_reward: str = "total",
         sil_learning_starts: int = 0,
         sil_timeout_bootstrap: bool = True,
+        sil_replay: str = "beating",
         extrinsic_gamma: float | None = None,
         intrinsic_returns: str = "episodic",
         use_sde: bool = False,
@@ -197,7 +202,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
         self.sil_updates, self.sil_batch_size, self.sil_buffer_size = sil_updates, sil_batch_size, sil_buffer_size
         self.sil_value_coef, self.sil_alpha, self.sil_beta = sil_value_coef, sil_alpha, sil_beta
         self.sil_reward, self.sil_learning_starts = sil_reward, sil_learning_starts
-        self.sil_timeout_bootstrap = sil_timeout_bootstrap
+        self.sil_timeout_bootstrap, self.sil_replay = sil_timeout_bootstrap, sil_replay
         self.intrinsic_returns, self.extrinsic_gamma = intrinsic_returns, extrinsic_gamma
         self.self_imitation: SelfImitationBuffer | None = None
         self._last_lstm_states: RNNStates | None = None
@@ -216,6 +221,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
             self.sil_reward,
             self.sil_learning_starts,
             self.sil_timeout_bootstrap,
+            self.sil_replay,
         )
         check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
         has_extrinsic_head = has_extrinsic_value_head(self.sil_updates, self.sil_reward, self.intrinsic_returns)
@@ -244,6 +250,7 @@ class RecurrentA2C(OnPolicyAlgorithm):
                 alpha=self.sil_alpha,
                 beta=self.sil_beta,
                 seed=self.seed,
+                replay=self.sil_replay,
             )
         self._rollout_rewards = RolloutRewards(
             self.n_steps,

@@ -12,6 +12,12 @@ Here the replayed unit is one env's sequence of a rollout (``n_steps`` steps) wi
 rollout started it from, kept once every episode it touches has ended. The stored LSTM state is that of the
 policy that collected the sequence; it goes stale as the policy changes, as in any recurrent replay.
 The buffer saves to and loads from a ``.npz`` file, so that a resumed run replays what it had found.
+
+Which sequences are replayed (``replay``): ``"beating"`` keeps every sequence, drawn by how far its return beat
+the value; one the value has caught up with has priority 0 and is not drawn again. ``"rewarded"`` is the SIL
+paper's code: only sequences with a positive reward ahead in their episode are kept, and their priority never
+falls below :data:`MIN_PRIORITY`, so a rare success stays in the replay after the value has caught up with it
+and is imitated again whenever the value falls back below its return.
 """
 
 from __future__ import annotations
@@ -26,6 +32,9 @@ from gymnasium import spaces
 from sb3_contrib.common.recurrent.type_aliases import RNNStates
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
+
+#: the priority floor of ``replay="rewarded"`` (the SIL paper's code: 1e-6)
+MIN_PRIORITY = 1e-6
 
 
 class SelfImitationSamples(NamedTuple):
@@ -64,6 +73,20 @@ def discounted_returns(rewards: np.ndarray, episode_ends: np.ndarray, gamma: flo
     return returns
 
 
+def rewarded_ahead(rewards: np.ndarray, episode_ends: np.ndarray) -> np.ndarray:
+    """Whether a positive reward comes at or after each step within its episode (False while it runs on).
+
+    :param rewards: rewards of consecutive steps of one env, shape (T,)
+    :param episode_ends: True where the episode ended with that step, shape (T,)
+    """
+    ahead = np.zeros(len(rewards), dtype=bool)
+    later = False  # a running last episode has no known future
+    for step in reversed(range(len(rewards))):
+        later = bool(rewards[step] > 0) or (later and not episode_ends[step])
+        ahead[step] = later
+    return ahead
+
+
 class SelfImitationBuffer:
     """A FIFO store of env sequences with their returns, sampled in proportion to a priority
     ``max over the sequence of (R - V)+`` raised to ``alpha``, with importance weights ``(N * P)^-beta``
@@ -80,6 +103,8 @@ class SelfImitationBuffer:
     :param alpha: priority exponent (SIL: 0.6)
     :param beta: importance-weight exponent (SIL: 0.1)
     :param seed: seed of the sampling
+    :param replay: ``"beating"`` (every sequence, by how far it beat the value) or ``"rewarded"`` (the SIL
+        code's: only sequences with a positive reward ahead, never below :data:`MIN_PRIORITY`)
     """
 
     #: arrays of the stored sequences, as :meth:`save` writes them
@@ -97,11 +122,13 @@ class SelfImitationBuffer:
         alpha: float = 0.6,
         beta: float = 0.1,
         seed: int | None = None,
+        replay: str = "beating",
     ) -> None:
         if capacity < n_steps:
             raise ValueError(f"the self-imitation buffer must hold at least one sequence of {n_steps} steps")
         self.n_sequences = capacity // n_steps
         self.n_steps, self.n_envs, self.gamma, self.alpha, self.beta = n_steps, n_envs, gamma, alpha, beta
+        self.replay = replay
         shape = (self.n_sequences, n_steps)
         self.observations = np.zeros(shape + observation_space.shape, dtype=observation_space.dtype)
         self.actions = np.zeros((*shape, action_dim), dtype=np.float32)
@@ -164,9 +191,11 @@ class SelfImitationBuffer:
             return
         rewards = np.concatenate([sequence["rewards"] for sequence in pending])
         returns = discounted_returns(rewards, episode_ends, self.gamma).reshape(len(pending), self.n_steps)
+        rewarded = rewarded_ahead(rewards, episode_ends).reshape(len(pending), self.n_steps).any(axis=1)
         finished = int(np.isfinite(returns).all(axis=1).sum())  # running episodes are at the end
-        for sequence, sequence_returns in zip(pending[:finished], returns[:finished], strict=True):
-            self._add(sequence, sequence_returns)
+        for index in range(finished):
+            if self.replay == "beating" or rewarded[index]:
+                self._add(pending[index], returns[index])
         del pending[:finished]
 
     def _add(self, sequence: dict[str, np.ndarray], returns: np.ndarray) -> None:
@@ -176,7 +205,7 @@ class SelfImitationBuffer:
         self.returns[slot] = returns
         self.episode_starts[slot] = sequence["episode_starts"]
         self.lstm_states[slot] = sequence["lstm_states"]
-        self.priorities[slot] = np.clip(returns - sequence["values"], 0.0, None).max()
+        self.priorities[slot] = self._priority(np.clip(returns - sequence["values"], 0.0, None).max(axis=-1))
         self.pos = (self.pos + 1) % self.n_sequences
         self.size = min(self.size + 1, self.n_sequences)
 
@@ -216,7 +245,11 @@ class SelfImitationBuffer:
         :param indices: buffer slots, as sampled
         :param advantages: (R - V)+ of their steps, shape (len(indices) * n_steps,)
         """
-        self.priorities[indices] = advantages.reshape(len(indices), self.n_steps).max(axis=1)
+        self.priorities[indices] = self._priority(advantages.reshape(len(indices), self.n_steps).max(axis=1))
+
+    def _priority(self, max_advantage: np.ndarray) -> np.ndarray:
+        """A sequence's priority from its largest (R - V)+, floored at MIN_PRIORITY for ``replay="rewarded"``."""
+        return np.maximum(max_advantage, MIN_PRIORITY) if self.replay == "rewarded" else max_advantage
 
     def save(self, path: str | os.PathLike) -> None:
         """Write the stored sequences, their priorities, the write position and the sampling RNG to an ``.npz``

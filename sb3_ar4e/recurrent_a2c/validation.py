@@ -69,6 +69,8 @@ def check_batch_size(batch_size: int | None, n_steps: int, n_envs: int) -> None:
 
 #: What self-imitation's returns are of: the reward the policy trains on, or the env's own.
 SELF_IMITATION_REWARDS: tuple[str, ...] = ("total", "extrinsic")
+#: Which sequences self-imitation keeps and replays (see SelfImitationBuffer).
+SELF_IMITATION_REPLAYS: tuple[str, ...] = ("beating", "rewarded")
 
 
 def check_intrinsic_returns(intrinsic_returns: str, sil_updates: int, sil_reward: str) -> None:
@@ -140,6 +142,7 @@ def check_self_imitation(
     reward: str = "total",
     learning_starts: int = 0,
     timeout_bootstrap: bool = True,
+    replay: str = "beating",
 ) -> None:
     """Raise a ValueError for a negative number of self-imitation updates or start step, an unknown reward,
     or (when they are on) a batch that is not whole sequences of ``n_steps`` or a buffer smaller than one batch.
@@ -151,6 +154,7 @@ def check_self_imitation(
     :param reward: one of :data:`SELF_IMITATION_REWARDS`
     :param learning_starts: env steps before the first self-imitation step
     :param timeout_bootstrap: whether the returns of a timed-out episode take the value's bootstrap
+    :param replay: one of :data:`SELF_IMITATION_REPLAYS`
     """
     _check_count("sil_updates", updates, "0: no self-imitation")
     if reward not in SELF_IMITATION_REWARDS:
@@ -158,6 +162,13 @@ def check_self_imitation(
     _check_count("sil_learning_starts", learning_starts, "env steps before self-imitation starts")
     if not isinstance(timeout_bootstrap, bool):
         raise ValueError(f"RecurrentA2C's sil_timeout_bootstrap must be True or False, got {timeout_bootstrap!r}")
+    if replay not in SELF_IMITATION_REPLAYS:
+        raise ValueError(f"RecurrentA2C's sil_replay must be one of {SELF_IMITATION_REPLAYS}, got {replay!r}")
+    if replay == "rewarded" and timeout_bootstrap:
+        raise ValueError(
+            "RecurrentA2C's sil_replay='rewarded' keeps the sequences with a positive reward ahead, and the timeout "
+            "bootstrap would count the value's own estimate at a time limit as one: set sil_timeout_bootstrap=False"
+        )
     if updates == 0:
         return
     if not isinstance(batch_size, int) or batch_size < n_steps or batch_size % n_steps:

@@ -1,13 +1,15 @@
 """Self-imitation's returns at a time-limit truncation: with the value's bootstrap (the default) or cut there
 (``sil_timeout_bootstrap=False``), for returns of the total reward and of r_e alone; the value heads keep their
-bootstrap either way."""
+bootstrap either way. And ``sil_replay="rewarded"``: only sequences with a reward ahead, never out of the replay."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from sb3_ar4e import RecurrentA2C
+from sb3_ar4e.recurrent_a2c.self_imitation import MIN_PRIORITY, rewarded_ahead
 
 from .recurrent_a2c_helpers import EpisodeClockEnv
 from .test_self_imitation import CuriosityBonus
@@ -59,3 +61,76 @@ def test_cut_returns_are_what_the_episode_collected_and_bootstrapped_ones_add_th
 def test_a_timeout_bootstrap_that_is_not_a_bool_is_refused(make_vec_env) -> None:
     with pytest.raises(ValueError, match="sil_timeout_bootstrap must be True or False, got 'no'"):
         truncating_model(make_vec_env, "extrinsic", "no")  # type: ignore[arg-type]
+
+
+def test_rewarded_ahead_looks_forward_within_episodes_only() -> None:
+    rewards = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 2.0, 0.0])
+    episode_ends = np.array([False, False, True, False, True, False, False])
+    # the last episode runs on past its reward at step 5: step 6 has none ahead that is known
+    expected = [True, True, False, False, False, True, False]
+    np.testing.assert_array_equal(rewarded_ahead(rewards, episode_ends), expected)
+
+
+def rewarded_model(make_vec_env, sil_replay: str, episode_length: int = 3) -> RecurrentA2C:
+    """Episodes of ``episode_length`` steps cut by a time limit, r_e = 1 at the cut of env 0's episodes only."""
+    env = make_vec_env(lambda: EpisodeClockEnv(episode_length, truncate=True), n_envs=2)
+    return RecurrentA2C(
+        "MlpLstmPolicy",
+        CuriosityBonus(OnlyFirstEnvRewarded(env)),
+        n_steps=3,
+        gamma=GAMMA,
+        sil_updates=1,
+        sil_batch_size=3,
+        sil_reward="extrinsic",
+        sil_timeout_bootstrap=False,
+        sil_replay=sil_replay,
+        policy_kwargs=dict(lstm_hidden_size=4),
+        seed=0,
+    )
+
+
+class OnlyFirstEnvRewarded(VecEnvWrapper):
+    """Sets every env's reward but the first one's to 0, so that only env 0's episodes are rewarded."""
+
+    def reset(self) -> np.ndarray:
+        return self.venv.reset()
+
+    def step_wait(self):
+        observations, rewards, dones, infos = self.venv.step_wait()
+        rewards = rewards.copy()
+        rewards[1:] = 0.0
+        return observations, rewards, dones, infos
+
+
+def test_rewarded_replay_keeps_only_rewarded_sequences_and_keeps_drawing_them_after_the_value_caught_up(
+    make_vec_env,
+) -> None:
+    beating, rewarded = rewarded_model(make_vec_env, "beating"), rewarded_model(make_vec_env, "rewarded")
+    for model in (beating, rewarded):
+        model.learn(3 * 2 * 2)
+    assert beating.self_imitation is not None and rewarded.self_imitation is not None
+    assert len(beating.self_imitation) == 4  # both envs' episodes of two rollouts
+    assert len(rewarded.self_imitation) == 2  # env 0's only
+    np.testing.assert_allclose(rewarded.self_imitation.returns[:2], [[GAMMA**2, GAMMA, 1.0]] * 2, rtol=1e-6)
+    # once the value has caught up with every return, "beating" stops drawing; "rewarded" keeps its floor
+    for buffer in (beating.self_imitation, rewarded.self_imitation):
+        buffer.update_priorities(np.arange(len(buffer)), np.zeros(len(buffer) * 3))
+    assert beating.self_imitation.sample(2, "cpu") is None
+    samples = rewarded.self_imitation.sample(2, "cpu")
+    assert samples is not None
+    np.testing.assert_allclose(rewarded.self_imitation.priorities[:2], MIN_PRIORITY)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(sil_replay="best"), r"sil_replay must be one of \('beating', 'rewarded'\), got 'best'"),
+        (dict(sil_replay="rewarded"), "set sil_timeout_bootstrap=False"),
+    ],
+)
+def test_an_unknown_replay_or_rewarded_replay_with_the_timeout_bootstrap_is_refused(
+    make_vec_env, kwargs, match
+) -> None:
+    env = CuriosityBonus(make_vec_env(lambda: EpisodeClockEnv(3, truncate=True), n_envs=2))
+    with pytest.raises(ValueError, match=match):
+        RecurrentA2C("MlpLstmPolicy", env, n_steps=3, sil_updates=1, sil_batch_size=3, sil_reward="extrinsic", **kwargs)
