@@ -178,6 +178,8 @@ def algorithm_kwargs(config: TrainConfig) -> dict[str, Any]:
         kwargs["sil_updates"] = config.sil_updates
         if config.sil_updates:
             kwargs["sil_reward"] = config.sil_reward
+            kwargs["sil_timeout_bootstrap"] = config.sil_timeout_bootstrap
+            kwargs["sil_replay"] = config.sil_replay
         if config.intrinsic_returns != "episodic":
             kwargs["intrinsic_returns"] = config.intrinsic_returns
         if config.extrinsic_gamma is not None:

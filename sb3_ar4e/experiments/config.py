@@ -28,6 +28,7 @@ from sb3_ar4e.recurrent_a2c.validation import (
     SELF_IMITATION_REWARDS,
     check_extrinsic_gamma,
     check_intrinsic_returns,
+    check_self_imitation_replay,
     has_extrinsic_value_head,
 )
 from sb3_ar4e.success_fade import SuccessFade
@@ -152,6 +153,12 @@ class TrainConfig:
         ``"extrinsic"``, returns of r_e alone against a value head of r_e, so that only reaching the goal is
         replayed (with curiosity from scratch it is what learned dense MyWayHome, docs/results.md). Needs
         ``sil_updates > 0``
+    :param sil_timeout_bootstrap: whether self-imitation's returns of a timed-out episode take the value's bootstrap
+        (True, SB3's way); False stops them at the time limit, so that with no living reward a failed episode
+        returns exactly 0. Needs ``sil_updates > 0``
+    :param sil_replay: ``"beating"``: self-imitation keeps every sequence, and drops one from the replay once the
+        value caught up with it; ``"rewarded"`` (the SIL paper's code): only sequences with a reward ahead, never
+        dropped (priority floor 1e-6). Needs ``sil_timeout_bootstrap=False``
     :param extrinsic_gamma: discount of r_e's own returns where r_e has a value head of its own (``sil_reward=
         "extrinsic"`` or ``intrinsic_returns="continuing"``), as RND's 0.999 for r_e against 0.99 for r_i; None
         (default): ``gamma``. At 0.99 a goal 400 steps away returns 0.018 at the start, so self-imitation of a
@@ -220,6 +227,8 @@ class TrainConfig:
     lstm_hidden_size: int = 256
     sil_updates: int = 0
     sil_reward: str = "total"
+    sil_timeout_bootstrap: bool = True
+    sil_replay: str = "beating"
     extrinsic_gamma: float | None = None
     intrinsic_returns: str = "episodic"
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -254,6 +263,11 @@ class TrainConfig:
             )
         if self.sil_reward != "total" and not self.sil_updates:
             raise ValueError(f"sil_reward={self.sil_reward!r} picks what self-imitation replays: set sil_updates > 0")
+        check_self_imitation_replay(self.sil_timeout_bootstrap, self.sil_replay)
+        if (not self.sil_timeout_bootstrap or self.sil_replay != "beating") and not self.sil_updates:
+            raise ValueError(
+                "sil_timeout_bootstrap and sil_replay pick what self-imitation replays: set sil_updates > 0"
+            )
         if self.extrinsic_gamma is not None and self.algo != "recurrent_a2c":
             raise ValueError(f"extrinsic_gamma is a RecurrentA2C option; got algo={self.algo!r}")
         check_extrinsic_gamma(

@@ -29,6 +29,8 @@ ADDED_FIELDS: dict[str, Any] = {
     "intrinsic_returns": "episodic",
     "success_fade": None,
     "extrinsic_gamma": None,
+    "sil_timeout_bootstrap": True,
+    "sil_replay": "beating",
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its

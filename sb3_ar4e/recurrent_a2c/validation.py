@@ -128,6 +128,24 @@ def check_extrinsic_gamma(extrinsic_gamma: float | None, has_extrinsic_head: boo
         )
 
 
+def check_self_imitation_replay(timeout_bootstrap: bool, replay: str) -> None:
+    """Raise a ValueError for a ``sil_timeout_bootstrap`` that is not a bool, an unknown ``sil_replay``, or
+    ``sil_replay="rewarded"`` with the bootstrap (which would count the value's estimate as a reward).
+
+    :param timeout_bootstrap: whether the returns of a timed-out episode take the value's bootstrap
+    :param replay: one of :data:`SELF_IMITATION_REPLAYS`
+    """
+    if not isinstance(timeout_bootstrap, bool):
+        raise ValueError(f"RecurrentA2C's sil_timeout_bootstrap must be True or False, got {timeout_bootstrap!r}")
+    if replay not in SELF_IMITATION_REPLAYS:
+        raise ValueError(f"RecurrentA2C's sil_replay must be one of {SELF_IMITATION_REPLAYS}, got {replay!r}")
+    if replay == "rewarded" and timeout_bootstrap:
+        raise ValueError(
+            "RecurrentA2C's sil_replay='rewarded' keeps the sequences with a positive reward ahead, and the timeout "
+            "bootstrap would count the value's own estimate at a time limit as one: set sil_timeout_bootstrap=False"
+        )
+
+
 def _check_count(name: str, value: int, meaning: str) -> None:
     """Raise a ValueError naming ``name`` unless ``value`` is an int >= 0 (a bool is refused)."""
     if isinstance(value, bool) or not isinstance(value, int) or value < 0:
@@ -160,15 +178,7 @@ def check_self_imitation(
     if reward not in SELF_IMITATION_REWARDS:
         raise ValueError(f"RecurrentA2C's sil_reward must be one of {SELF_IMITATION_REWARDS}, got {reward!r}")
     _check_count("sil_learning_starts", learning_starts, "env steps before self-imitation starts")
-    if not isinstance(timeout_bootstrap, bool):
-        raise ValueError(f"RecurrentA2C's sil_timeout_bootstrap must be True or False, got {timeout_bootstrap!r}")
-    if replay not in SELF_IMITATION_REPLAYS:
-        raise ValueError(f"RecurrentA2C's sil_replay must be one of {SELF_IMITATION_REPLAYS}, got {replay!r}")
-    if replay == "rewarded" and timeout_bootstrap:
-        raise ValueError(
-            "RecurrentA2C's sil_replay='rewarded' keeps the sequences with a positive reward ahead, and the timeout "
-            "bootstrap would count the value's own estimate at a time limit as one: set sil_timeout_bootstrap=False"
-        )
+    check_self_imitation_replay(timeout_bootstrap, replay)
     if updates == 0:
         return
     if not isinstance(batch_size, int) or batch_size < n_steps or batch_size % n_steps:

@@ -89,3 +89,20 @@ def test_extrinsic_gamma_reaches_recurrent_a2c_and_needs_a_head_of_r_e():
         TrainConfig(sil_updates=2, sil_reward="extrinsic", extrinsic_gamma="high")
     saved = {k: v for k, v in config.to_dict().items() if k != "extrinsic_gamma"}
     assert TrainConfig.from_saved(saved).extrinsic_gamma is None
+
+
+def test_self_imitation_replay_options_reach_recurrent_a2c_and_need_self_imitation():
+    from sb3_ar4e.experiments.builders import algorithm_kwargs
+
+    config = TrainConfig(sil_updates=2, sil_reward="extrinsic", sil_timeout_bootstrap=False, sil_replay="rewarded")
+    kwargs = algorithm_kwargs(config)
+    assert (kwargs["sil_timeout_bootstrap"], kwargs["sil_replay"]) == (False, "rewarded")
+    with pytest.raises(ValueError, match=r"pick what self-imitation replays: set sil_updates > 0"):
+        TrainConfig(sil_timeout_bootstrap=False)
+    with pytest.raises(ValueError, match=r"sil_replay='rewarded' .* set sil_timeout_bootstrap=False"):
+        TrainConfig(sil_updates=2, sil_replay="rewarded")
+    with pytest.raises(ValueError, match=r"sil_timeout_bootstrap must be True or False, got 'no'"):
+        TrainConfig(sil_updates=2, sil_timeout_bootstrap="no")
+    saved = {k: v for k, v in config.to_dict().items() if k not in ("sil_timeout_bootstrap", "sil_replay")}
+    restored = TrainConfig.from_saved(saved)
+    assert (restored.sil_timeout_bootstrap, restored.sil_replay) == (True, "beating")
