@@ -32,6 +32,7 @@ from gymnasium import spaces
 from sb3_contrib.common.recurrent.type_aliases import RNNStates
 
 from sb3_ar4e.recurrent_a2c.buffers import RecurrentSequenceRolloutBuffer
+from sb3_ar4e.recurrent_a2c.validation import SELF_IMITATION_REPLAYS
 
 #: the priority floor of ``replay="rewarded"`` (the SIL paper's code: 1e-6)
 MIN_PRIORITY = 1e-6
@@ -126,6 +127,10 @@ class SelfImitationBuffer:
     ) -> None:
         if capacity < n_steps:
             raise ValueError(f"the self-imitation buffer must hold at least one sequence of {n_steps} steps")
+        if replay not in SELF_IMITATION_REPLAYS:
+            raise ValueError(
+                f"the self-imitation buffer's replay must be one of {SELF_IMITATION_REPLAYS}, got {replay!r}"
+            )
         self.n_sequences = capacity // n_steps
         self.n_steps, self.n_envs, self.gamma, self.alpha, self.beta = n_steps, n_envs, gamma, alpha, beta
         self.replay = replay

@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
 from sb3_ar4e import RecurrentA2C
-from sb3_ar4e.recurrent_a2c.self_imitation import MIN_PRIORITY, rewarded_ahead
+from sb3_ar4e.recurrent_a2c.self_imitation import MIN_PRIORITY, SelfImitationBuffer, rewarded_ahead
 
 from .recurrent_a2c_helpers import EpisodeClockEnv
 from .test_self_imitation import CuriosityBonus
@@ -134,3 +135,8 @@ def test_an_unknown_replay_or_rewarded_replay_with_the_timeout_bootstrap_is_refu
     env = CuriosityBonus(make_vec_env(lambda: EpisodeClockEnv(3, truncate=True), n_envs=2))
     with pytest.raises(ValueError, match=match):
         RecurrentA2C("MlpLstmPolicy", env, n_steps=3, sil_updates=1, sil_batch_size=3, sil_reward="extrinsic", **kwargs)
+
+
+def test_a_buffer_of_an_unknown_replay_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"replay must be one of \('beating', 'rewarded'\), got 'all'"):
+        SelfImitationBuffer(30, 3, 2, spaces.Box(0.0, 1.0, (2,)), 1, (1, 4), replay="all")
