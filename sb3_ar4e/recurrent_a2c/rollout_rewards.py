@@ -68,7 +68,8 @@ class RolloutRewards:
         :param extrinsic_gamma: discount of r_e's own return
         :return: the rewards the critic learns from, bootstrapped at truncations unless ``continuing``
         """
-        extrinsic_bootstrap = total_bootstrap = np.zeros(len(dones), dtype=np.float32)
+        extrinsic_bootstrap: np.ndarray | None = None
+        total_bootstrap: np.ndarray | None = None
         if self.extrinsic is not None:  # before the truncation bootstrap adds a value to rewards
             extrinsic = np.array([info.get("extrinsic_reward", r) for info, r in zip(infos, rewards, strict=True)])
             if self.continuing:
@@ -81,7 +82,9 @@ class RolloutRewards:
         if not self.continuing:
             total_bootstrap = bootstrap_truncations(policy, rewards, dones, infos, lstm_states, gamma)
         if self.sil_timeout_values is not None:
-            self.sil_timeout_values[step] = extrinsic_bootstrap if self.sil_reward == "extrinsic" else total_bootstrap
+            added = extrinsic_bootstrap if self.sil_reward == "extrinsic" else total_bootstrap
+            assert added is not None, "'extrinsic' keeps r_e, and continuing returns refuse 'total'"
+            self.sil_timeout_values[step] = added
         return rewards
 
     def self_imitation_rewards(self, rollout_rewards: np.ndarray) -> np.ndarray:

@@ -196,10 +196,12 @@ class SelfImitationBuffer:
             return
         rewards = np.concatenate([sequence["rewards"] for sequence in pending])
         returns = discounted_returns(rewards, episode_ends, self.gamma).reshape(len(pending), self.n_steps)
-        rewarded = rewarded_ahead(rewards, episode_ends).reshape(len(pending), self.n_steps).any(axis=1)
         finished = int(np.isfinite(returns).all(axis=1).sum())  # running episodes are at the end
+        keep = np.ones(len(pending), dtype=bool)
+        if self.replay == "rewarded":
+            keep = rewarded_ahead(rewards, episode_ends).reshape(len(pending), self.n_steps).any(axis=1)
         for index in range(finished):
-            if self.replay == "beating" or rewarded[index]:
+            if keep[index]:
                 self._add(pending[index], returns[index])
         del pending[:finished]
 
@@ -210,7 +212,7 @@ class SelfImitationBuffer:
         self.returns[slot] = returns
         self.episode_starts[slot] = sequence["episode_starts"]
         self.lstm_states[slot] = sequence["lstm_states"]
-        self.priorities[slot] = self._priority(np.clip(returns - sequence["values"], 0.0, None).max(axis=-1))
+        self.priorities[slot] = self._priority(np.clip(returns - sequence["values"], 0.0, None).max())
         self.pos = (self.pos + 1) % self.n_sequences
         self.size = min(self.size + 1, self.n_sequences)
 
