@@ -9,7 +9,8 @@ table gives medians over rounds and ratios taken within each round, then their m
 
 - training steps/s of RecurrentA2C + AR4E, RecurrentA2C alone, and the env alone (random actions), on
   MyWayHome with ``--n-envs`` envs in a DummyVecEnv, and the same with the envs in a ThreadedVecEnv
-  ("threaded"), the module trained in a second thread (AR4ECallback's ``train_in_background``) or both;
+  ("threaded"), the module trained in a second thread (AR4ECallback's ``train_in_background``) or both,
+  and with A3C's module update rate per env step (8 updates of 40 transitions per rollout);
 - the curiosity module's cost per transition of one rollout (``n_steps`` x ``n_envs`` real frames):
   per-step rewards plus one training pass, for AR4E and ICM, each on the optimised path (encodings reused
   across steps, each distinct frame encoded once in training) and on the plain one (every transition's
@@ -51,14 +52,18 @@ from sb3_ar4e.curiosity.stream import IntrinsicRewardStream  # noqa: E402
 from sb3_ar4e.envs import make_my_way_home_vec_env  # noqa: E402
 from sb3_ar4e.transitions import Transitions  # noqa: E402
 
-#: training rows: (name, ThreadedVecEnv, AR4ECallback's train_in_background)
-TRAINING_ROWS = [
-    ("RecurrentA2C + AR4E", False, False),
-    ("RecurrentA2C + AR4E, threaded", True, False),
-    ("RecurrentA2C + AR4E, background", False, True),
-    ("RecurrentA2C + AR4E, both", True, True),
-    ("RecurrentA2C", False, False),
-    ("RecurrentA2C, threaded", True, False),
+#: A3C's module update rate per env step: 8 updates of 40 transitions per 8 x 20-step rollout
+A3C_MODULE_UPDATES = {"n_epochs": 2, "batch_size": 40}
+#: training rows: (name, ThreadedVecEnv, AR4ECallback's keyword arguments; None: no curiosity)
+TRAINING_ROWS: list[tuple[str, bool, dict | None]] = [
+    ("RecurrentA2C + AR4E", False, {}),
+    ("RecurrentA2C + AR4E, threaded", True, {}),
+    ("RecurrentA2C + AR4E, background", False, {"train_in_background": True}),
+    ("RecurrentA2C + AR4E, both", True, {"train_in_background": True}),
+    ("RecurrentA2C + AR4E, 8 module updates", False, A3C_MODULE_UPDATES),
+    ("RecurrentA2C + AR4E, background, 8 module updates", False, {"train_in_background": True, **A3C_MODULE_UPDATES}),
+    ("RecurrentA2C", False, None),
+    ("RecurrentA2C, threaded", True, None),
 ]
 #: env-only rows: (name, ThreadedVecEnv)
 ENV_ROWS = [("env only", False), ("env only, threaded", True)]
@@ -71,6 +76,8 @@ TARGETS = [
     ("RecurrentA2C + AR4E, both", "RecurrentA2C + AR4E", ">= 2"),
     ("RecurrentA2C + AR4E, threaded", "RecurrentA2C + AR4E", ""),
     ("RecurrentA2C + AR4E, background", "RecurrentA2C + AR4E", ""),
+    ("RecurrentA2C + AR4E, 8 module updates", "RecurrentA2C + AR4E", ""),
+    ("RecurrentA2C + AR4E, background, 8 module updates", "RecurrentA2C + AR4E, background", ""),
     ("AR4E module", "ICM module", "<= 1.6"),
     ("AR4E module", "AR4E module, plain", ""),
     ("ICM module", "ICM module, plain", ""),
@@ -167,11 +174,11 @@ def main() -> None:
     venvs: list[VecEnv] = []
     try:
         rows: dict[str, Callable[[], float]] = {}
-        for name, threaded, background in TRAINING_ROWS:
-            curious = name.startswith("RecurrentA2C + AR4E")
+        for name, threaded, callback_kwargs in TRAINING_ROWS:
+            curious = callback_kwargs is not None
             env = AR4ERewardWrapper(venv(threaded)) if curious else venv(threaded)
             model = RecurrentA2C("CnnLstmPolicy", env, n_steps=args.n_steps, device="cpu")
-            callback = AR4ECallback(train_in_background=background) if curious else None
+            callback = AR4ECallback(**callback_kwargs) if curious else None
             model.learn(args.n_steps * args.n_envs, callback=callback)  # warm-up: reset, one rollout, one update
             rows[name] = lambda m=model, c=callback: training_rate(m, args.seconds, callback=c)
         for name, threaded in ENV_ROWS:
