@@ -68,6 +68,8 @@ class AR4EModule(CuriosityModule):
         the paper's eq. 6) nowhere
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     :param center_reward: subtract the running mean of the rewards, so they average 0 (default False)
+    :param balance_inverse: weigh L_I's actions by the inverse of their running shares (default False, the
+        paper's plain cross-entropy): a policy stuck on one action then cannot stretch phi through L_I
     """
 
     def __init__(
@@ -91,6 +93,7 @@ class AR4EModule(CuriosityModule):
         normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
         center_reward: bool = False,
+        balance_inverse: bool = False,
     ) -> None:
         super().__init__(
             observation_space,
@@ -106,6 +109,7 @@ class AR4EModule(CuriosityModule):
             normalize_features=normalize_features,
             reward_gamma=reward_gamma,
             center_reward=center_reward,
+            balance_inverse=balance_inverse,
         )
         if noop_action is not None and not 0 <= noop_action < self.n_actions:
             raise ValueError(f"noop_action must be an action index in [0, {self.n_actions}) or None, got {noop_action}")
@@ -127,7 +131,7 @@ class AR4EModule(CuriosityModule):
     def config(self) -> dict[str, Any]:
         names = ("noop_action", "beta", "gamma", "eta", "margin", "learning_rate", "losses", "feature_dim")
         names += ("feature_reduction", "reward_clip", "normalize_reward", "max_grad_norm", "detach_target")
-        names += ("normalize_features", "reward_gamma", "center_reward")
+        names += ("normalize_features", "reward_gamma", "center_reward", "balance_inverse")
         return {name: getattr(self, name) for name in names}
 
     def encode(self, images: th.Tensor) -> Encoding:
@@ -235,7 +239,7 @@ class AR4EModule(CuriosityModule):
         inverse, accuracy = zero, regression.new_full((), float("nan"))  # a row without L_I has no accuracy
         if self.use_inverse:
             logits = self.inverse_model(th.cat([features, next_features], dim=1))
-            inverse = F.cross_entropy(logits, actions)
+            inverse = self.inverse_loss(logits, actions)
             accuracy = (logits.argmax(dim=1) == actions).float().mean()
         total = self.beta * forward + (1.0 - self.beta) * inverse
         norm, relative = feature_diagnostics(features, next_features, prediction)

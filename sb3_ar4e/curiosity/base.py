@@ -17,6 +17,7 @@ from torch import nn
 from torch.nn import functional as F
 
 from sb3_ar4e.atomic import atomic_open
+from sb3_ar4e.curiosity.action_balance import ActionFrequency
 from sb3_ar4e.curiosity.encoding import Encoding, select
 from sb3_ar4e.curiosity.loss import CuriosityLoss
 from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, RunningMean, normalization_mode
@@ -54,6 +55,9 @@ class CuriosityModule(nn.Module, ABC):
         clip), so that they average 0 and an episode's end forgoes nothing on average (see :class:`RunningMean`).
         Rewards can then be negative: on a task whose episodes end early by failing, an agent in familiar
         places could seek that end
+    :param balance_inverse: weigh each action's term of L_I by the inverse of its running share of the
+        training transitions (see :class:`ActionFrequency`), so a policy stuck on one action cannot stretch phi
+        through the inverse model; False (default) is the paper's plain cross-entropy
     """
 
     def __init__(
@@ -71,6 +75,7 @@ class CuriosityModule(nn.Module, ABC):
         normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
         center_reward: bool = False,
+        balance_inverse: bool = False,
     ) -> None:
         super().__init__()
         if normalize_features not in FEATURE_NORMALIZATIONS:
@@ -96,6 +101,8 @@ class CuriosityModule(nn.Module, ABC):
         self.reward_normalizer = (
             IntrinsicRewardNormalizer(self.normalize_reward, reward_gamma) if self.normalize_reward else None
         )
+        self.balance_inverse = balance_inverse
+        self.action_frequency = ActionFrequency(self.n_actions) if balance_inverse else None
         self.n_updates = 0
         self._weights_version = 0
         # the module's own random draws (AR4E's a~); None: torch's global generator, which the policy also draws from
@@ -196,6 +203,17 @@ class CuriosityModule(nn.Module, ABC):
         :return: shape (B,)
         """
         return squared.sum(dim=1) if self.feature_reduction == "sum" else squared.mean(dim=1)
+
+    def inverse_loss(self, logits: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """L_I, the inverse model's cross-entropy; with ``balance_inverse``, class-weighted by the actions'
+        running shares, so the loss is a mean over actions rather than over transitions.
+
+        :param logits: the inverse model's output, shape (B, n_actions)
+        :param actions: int64 a_t, shape (B,)
+        :return: a scalar
+        """
+        weight = self.action_frequency.weights(logits.device) if self.action_frequency is not None else None
+        return F.cross_entropy(logits, actions, weight=weight)
 
     def action_tensor(self, actions: np.ndarray) -> th.Tensor:
         """VecEnv actions as int64 on the module's device, checked against the action space.
@@ -314,6 +332,8 @@ class CuriosityModule(nn.Module, ABC):
         :return: the loss parts before the step, as in :meth:`loss`
         """
         self.train()
+        if self.action_frequency is not None:
+            self.action_frequency.update(actions)
         encoded = self.encode_observations(frames)
         rows, next_rows = (th.as_tensor(r, device=self.device) for r in (observation_rows, next_observation_rows))
         loss = self.compute_loss(select(encoded, rows), self.action_tensor(actions), select(encoded, next_rows))
@@ -358,6 +378,7 @@ class CuriosityModule(nn.Module, ABC):
             "optimizer": copy.deepcopy(self.optimizer.state_dict()),
             "reward_normalizer": self.reward_normalizer.get_state() if self.reward_normalizer else None,
             "reward_center": self.reward_center.get_state() if self.reward_center else None,
+            "action_frequency": self.action_frequency.get_state() if self.action_frequency else None,
             "n_updates": self.n_updates,
             "generator": self.generator.get_state() if self.generator is not None else None,
         }
@@ -375,6 +396,8 @@ class CuriosityModule(nn.Module, ABC):
             self.reward_normalizer.set_state(state["reward_normalizer"])
         if self.reward_center is not None and state.get("reward_center"):
             self.reward_center.set_state(state["reward_center"])
+        if self.action_frequency is not None and state.get("action_frequency"):
+            self.action_frequency.set_state(state["action_frequency"])
         self.n_updates = state["n_updates"]
         if state.get("generator") is not None:
             self.generator = self.generator or th.Generator(device=self.device)

@@ -41,6 +41,8 @@ class ICMModule(CuriosityModule):
         reward, ``"reward"`` in the reward only, False (default) nowhere
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     :param center_reward: subtract the running mean of the rewards, so they average 0 (default False)
+    :param balance_inverse: weigh L_I's actions by the inverse of their running shares (default False, the
+        paper's plain cross-entropy): a policy stuck on one action then cannot stretch phi through L_I
     """
 
     def __init__(
@@ -60,6 +62,7 @@ class ICMModule(CuriosityModule):
         normalize_features: bool | str = False,
         reward_gamma: float = 0.99,
         center_reward: bool = False,
+        balance_inverse: bool = False,
     ) -> None:
         super().__init__(
             observation_space,
@@ -75,6 +78,7 @@ class ICMModule(CuriosityModule):
             normalize_features=normalize_features,
             reward_gamma=reward_gamma,
             center_reward=center_reward,
+            balance_inverse=balance_inverse,
         )
         self.beta, self.loss_scale = beta, loss_scale
         layout = self.layout
@@ -94,6 +98,7 @@ class ICMModule(CuriosityModule):
             "normalize_features",
             "reward_gamma",
             "center_reward",
+            "balance_inverse",
         )
         return {name: getattr(self, name) for name in names}
 
@@ -128,7 +133,7 @@ class ICMModule(CuriosityModule):
         prediction = self.predict(encoded[0], actions)
         forward = self._error(prediction, next_encoded[0]).mean()
         logits = self.inverse_model(th.cat([encoded[0], next_encoded[0]], dim=1))
-        inverse = F.cross_entropy(logits, actions)
+        inverse = self.inverse_loss(logits, actions)
         accuracy = (logits.argmax(dim=1) == actions).float().mean()
         total = self.loss_scale * ((1.0 - self.beta) * inverse + self.beta * forward)
         norm, relative = feature_diagnostics(encoded[0], next_encoded[0], prediction)
