@@ -15,10 +15,10 @@ class ActionFrequency:
     """The running share of each action in the transitions a module trains on, and L_I's class weights: the
     inverse of each share, so every action weighs alike in the loss whatever the policy's mix.
 
-    Why: under a policy that turns 98% of the time, plain cross-entropy is lowered most by predicting the turn
-    from phi's scale, and that stretches phi. In a probe on very sparse MyWayHome (docs/results.md, "The dead
-    module"), 60 rollouts of 98% TURN_RIGHT took ||phi||^2 from 0.2 to 4,000, and the forward error then fell
-    to 1e-9 for good (a dead module); with these weights ||phi||^2 peaked at 100 and came back to 3.
+    Why: under a policy that turns 98% of the time, plain cross-entropy falls by predicting the turn whatever
+    the states, and these weights make that prior worth nothing. Measured (docs/results.md, "The dead module"),
+    they do not stop what kills the module under such a policy: ||phi||^2 still ran away (to 700 and 2,400 in
+    a probe on very sparse MyWayHome, against 330 and 240 without), though it then fell where plain stayed.
 
     :param n_actions: number of discrete actions
     :param window: transitions the shares mostly reflect (default 3,200: 20 rollouts of 8 x 20 steps)
