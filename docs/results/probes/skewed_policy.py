@@ -26,7 +26,13 @@ from sb3_ar4e import AR4EModule
 from sb3_ar4e.envs import make_my_way_home_vec_env
 
 N_ENVS, N_STEPS, SKEWED_ACTION, SKEW = 8, 20, 1, 0.98  # action 1 is TURN_RIGHT
-VARIANTS: dict[str, dict] = {"plain": {}, "balanced": {"balance_inverse": True}}
+#: the module options each variant changes: L_I weighted by the actions' shares, or one Table III row alone
+VARIANTS: dict[str, dict] = {
+    "plain": {},
+    "balanced": {"balance_inverse": True},
+    "L_I": {"losses": "L_I"},
+    "L_F": {"losses": "L_F"},
+}
 
 Rollout = tuple[str, np.ndarray, np.ndarray, np.ndarray]
 
