@@ -56,8 +56,8 @@ class CuriosityModule(nn.Module, ABC):
         Rewards can then be negative: on a task whose episodes end early by failing, an agent in familiar
         places could seek that end
     :param balance_inverse: weigh each action's term of L_I by the inverse of its running share of the
-        training transitions (see :class:`ActionFrequency`), so a policy stuck on one action cannot stretch phi
-        through the inverse model; False (default) is the paper's plain cross-entropy
+        training transitions (see :class:`ActionFrequency`), so predicting a policy's usual action pays nothing;
+        False (default) is the paper's plain cross-entropy
     """
 
     def __init__(

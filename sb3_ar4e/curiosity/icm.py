@@ -42,7 +42,8 @@ class ICMModule(CuriosityModule):
     :param reward_gamma: discount of the intrinsic return that ``normalize_reward="return"`` scales by
     :param center_reward: subtract the running mean of the rewards, so they average 0 (default False)
     :param balance_inverse: weigh L_I's actions by the inverse of their running shares (default False, the
-        paper's plain cross-entropy): a policy stuck on one action then cannot stretch phi through L_I
+        paper's plain cross-entropy), so predicting a policy's usual action pays nothing; measured, it does not
+        stop phi's runaway under a policy stuck on one action (docs/results.md, "The dead module")
     """
 
     def __init__(
