@@ -71,8 +71,6 @@ class AR4EModule(CuriosityModule):
     :param balance_inverse: weigh L_I's actions by the inverse of their running shares (default False, the
         paper's plain cross-entropy), so predicting a policy's usual action pays nothing; measured, it does not
         stop phi's runaway under a policy stuck on one action (docs/results.md, "The dead module")
-    :param unit_inverse_input: the inverse model reads unit-length phi, so L_I cannot grow phi's norm (default
-        False, the paper's)
     """
 
     def __init__(
@@ -97,7 +95,6 @@ class AR4EModule(CuriosityModule):
         reward_gamma: float = 0.99,
         center_reward: bool = False,
         balance_inverse: bool = False,
-        unit_inverse_input: bool = False,
     ) -> None:
         super().__init__(
             observation_space,
@@ -114,7 +111,6 @@ class AR4EModule(CuriosityModule):
             reward_gamma=reward_gamma,
             center_reward=center_reward,
             balance_inverse=balance_inverse,
-            unit_inverse_input=unit_inverse_input,
         )
         if noop_action is not None and not 0 <= noop_action < self.n_actions:
             raise ValueError(f"noop_action must be an action index in [0, {self.n_actions}) or None, got {noop_action}")
@@ -136,7 +132,7 @@ class AR4EModule(CuriosityModule):
     def config(self) -> dict[str, Any]:
         names = ("noop_action", "beta", "gamma", "eta", "margin", "learning_rate", "losses", "feature_dim")
         names += ("feature_reduction", "reward_clip", "normalize_reward", "max_grad_norm", "detach_target")
-        names += ("normalize_features", "reward_gamma", "center_reward", "balance_inverse", "unit_inverse_input")
+        names += ("normalize_features", "reward_gamma", "center_reward", "balance_inverse")
         return {name: getattr(self, name) for name in names}
 
     def encode(self, images: th.Tensor) -> Encoding:
@@ -243,7 +239,7 @@ class AR4EModule(CuriosityModule):
             forward = forward + self.gamma * triplet
         inverse, accuracy = zero, regression.new_full((), float("nan"))  # a row without L_I has no accuracy
         if self.use_inverse:
-            logits = self.inverse_model(self.inverse_input(features, next_features))
+            logits = self.inverse_model(th.cat([features, next_features], dim=1))
             inverse = self.inverse_loss(logits, actions)
             accuracy = (logits.argmax(dim=1) == actions).float().mean()
         total = self.beta * forward + (1.0 - self.beta) * inverse

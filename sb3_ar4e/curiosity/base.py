@@ -58,8 +58,6 @@ class CuriosityModule(nn.Module, ABC):
     :param balance_inverse: weigh each action's term of L_I by the inverse of its running share of the
         training transitions (see :class:`ActionFrequency`), so predicting a policy's usual action pays nothing;
         False (default) is the paper's plain cross-entropy
-    :param unit_inverse_input: L2-normalise phi(s_t) and phi(s_t+1) where the inverse model reads them, so L_I
-        can shape phi's direction but not grow its norm (False, default: the paper's inverse model)
     """
 
     def __init__(
@@ -78,7 +76,6 @@ class CuriosityModule(nn.Module, ABC):
         reward_gamma: float = 0.99,
         center_reward: bool = False,
         balance_inverse: bool = False,
-        unit_inverse_input: bool = False,
     ) -> None:
         super().__init__()
         if normalize_features not in FEATURE_NORMALIZATIONS:
@@ -105,7 +102,6 @@ class CuriosityModule(nn.Module, ABC):
             IntrinsicRewardNormalizer(self.normalize_reward, reward_gamma) if self.normalize_reward else None
         )
         self.balance_inverse = balance_inverse
-        self.unit_inverse_input = unit_inverse_input
         self.action_frequency = ActionFrequency(self.n_actions) if balance_inverse else None
         self.n_updates = 0
         self._weights_version = 0
@@ -207,18 +203,6 @@ class CuriosityModule(nn.Module, ABC):
         :return: shape (B,)
         """
         return squared.sum(dim=1) if self.feature_reduction == "sum" else squared.mean(dim=1)
-
-    def inverse_input(self, features: th.Tensor, next_features: th.Tensor) -> th.Tensor:
-        """What the inverse model reads: concat(phi(s_t), phi(s_t+1)), each L2-normalised with
-        ``unit_inverse_input``.
-
-        :param features: phi(s_t), shape (B, feature_dim)
-        :param next_features: phi(s_t+1), the same shape
-        :return: shape (B, 2 * feature_dim)
-        """
-        if self.unit_inverse_input:
-            features, next_features = F.normalize(features, dim=1), F.normalize(next_features, dim=1)
-        return th.cat([features, next_features], dim=1)
 
     def inverse_loss(self, logits: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """L_I, the inverse model's cross-entropy; with ``balance_inverse``, class-weighted by the actions'

@@ -44,8 +44,6 @@ class ICMModule(CuriosityModule):
     :param balance_inverse: weigh L_I's actions by the inverse of their running shares (default False, the
         paper's plain cross-entropy), so predicting a policy's usual action pays nothing; measured, it does not
         stop phi's runaway under a policy stuck on one action (docs/results.md, "The dead module")
-    :param unit_inverse_input: the inverse model reads unit-length phi, so L_I cannot grow phi's norm (default
-        False, the paper's)
     """
 
     def __init__(
@@ -66,7 +64,6 @@ class ICMModule(CuriosityModule):
         reward_gamma: float = 0.99,
         center_reward: bool = False,
         balance_inverse: bool = False,
-        unit_inverse_input: bool = False,
     ) -> None:
         super().__init__(
             observation_space,
@@ -83,7 +80,6 @@ class ICMModule(CuriosityModule):
             reward_gamma=reward_gamma,
             center_reward=center_reward,
             balance_inverse=balance_inverse,
-            unit_inverse_input=unit_inverse_input,
         )
         self.beta, self.loss_scale = beta, loss_scale
         layout = self.layout
@@ -104,7 +100,6 @@ class ICMModule(CuriosityModule):
             "reward_gamma",
             "center_reward",
             "balance_inverse",
-            "unit_inverse_input",
         )
         return {name: getattr(self, name) for name in names}
 
@@ -138,7 +133,7 @@ class ICMModule(CuriosityModule):
     def compute_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
         prediction = self.predict(encoded[0], actions)
         forward = self._error(prediction, next_encoded[0]).mean()
-        logits = self.inverse_model(self.inverse_input(encoded[0], next_encoded[0]))
+        logits = self.inverse_model(th.cat([encoded[0], next_encoded[0]], dim=1))
         inverse = self.inverse_loss(logits, actions)
         accuracy = (logits.argmax(dim=1) == actions).float().mean()
         total = self.loss_scale * ((1.0 - self.beta) * inverse + self.beta * forward)

@@ -83,26 +83,3 @@ def test_without_balance_a_module_keeps_no_action_shares():
     module = AR4EModule(OBS, ACTIONS, noop_action=3)
     module.train_step(*skewed_transitions())
     assert module.action_frequency is None and module.get_state()["action_frequency"] is None
-
-
-@pytest.mark.parametrize("module_class", [AR4EModule, ICMModule])
-def test_unit_inverse_input_gives_the_inverse_model_unit_length_phi(module_class):
-    module = module_class(OBS, ACTIONS, unit_inverse_input=True)
-    obs = skewed_transitions()[0]
-    with th.no_grad():
-        phi = module.features(module.encode_observations(obs))
-        halves = module.inverse_input(phi, 3.0 * phi).split(phi.shape[1], dim=1)
-    th.testing.assert_close(halves[0].norm(dim=1), th.ones(len(obs)))
-    th.testing.assert_close(halves[1], halves[0])
-
-
-def test_with_unit_inverse_input_phis_scale_does_not_reach_the_inverse_loss():
-    module = AR4EModule(OBS, ACTIONS, noop_action=3, unit_inverse_input=True)
-    transitions = skewed_transitions()
-    before = module.loss(*transitions)["inverse"]
-    with th.no_grad():  # phi is the head's last linear layer: this scales phi 5-fold
-        module.forward_model.head[-1].weight.mul_(5.0)
-        module.forward_model.head[-1].bias.mul_(5.0)
-    assert module.loss(*transitions)["inverse"] == pytest.approx(before, rel=1e-4)
-    module.unit_inverse_input = False
-    assert module.loss(*transitions)["inverse"] != pytest.approx(before, rel=1e-3)

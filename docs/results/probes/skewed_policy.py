@@ -32,7 +32,6 @@ VARIANTS: dict[str, dict] = {
     "balanced": {"balance_inverse": True},
     "L_I": {"losses": "L_I"},
     "L_F": {"losses": "L_F"},
-    "unit_inverse": {"unit_inverse_input": True},
 }
 
 Rollout = tuple[str, np.ndarray, np.ndarray, np.ndarray]
