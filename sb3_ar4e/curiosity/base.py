@@ -101,7 +101,6 @@ class CuriosityModule(nn.Module, ABC):
         self.reward_normalizer = (
             IntrinsicRewardNormalizer(self.normalize_reward, reward_gamma) if self.normalize_reward else None
         )
-        self.balance_inverse = balance_inverse
         self.action_frequency = ActionFrequency(self.n_actions) if balance_inverse else None
         self.n_updates = 0
         self._weights_version = 0
@@ -203,6 +202,11 @@ class CuriosityModule(nn.Module, ABC):
         :return: shape (B,)
         """
         return squared.sum(dim=1) if self.feature_reduction == "sum" else squared.mean(dim=1)
+
+    @property
+    def balance_inverse(self) -> bool:
+        """Whether L_I is weighted by the actions' running shares (the module keeps an :class:`ActionFrequency`)."""
+        return self.action_frequency is not None
 
     def inverse_loss(self, logits: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """L_I, the inverse model's cross-entropy; with ``balance_inverse``, class-weighted by the actions'
@@ -332,11 +336,12 @@ class CuriosityModule(nn.Module, ABC):
         :return: the loss parts before the step, as in :meth:`loss`
         """
         self.train()
+        action_tensor = self.action_tensor(actions)  # checked before the shares take the batch in
         if self.action_frequency is not None:
-            self.action_frequency.update(actions)
+            self.action_frequency.update(action_tensor)
         encoded = self.encode_observations(frames)
         rows, next_rows = (th.as_tensor(r, device=self.device) for r in (observation_rows, next_observation_rows))
-        loss = self.compute_loss(select(encoded, rows), self.action_tensor(actions), select(encoded, next_rows))
+        loss = self.compute_loss(select(encoded, rows), action_tensor, select(encoded, next_rows))
         self.optimizer.zero_grad(set_to_none=True)
         finite = bool(th.isfinite(loss.total))
         if finite:

@@ -45,6 +45,8 @@ def test_bad_arguments_name_what_was_expected(bad):
 @pytest.mark.parametrize("module_class", [AR4EModule, ICMModule])
 def test_balanced_inverse_loss_is_the_class_weighted_cross_entropy(module_class):
     module = module_class(OBS, ACTIONS, balance_inverse=True)
+    with th.no_grad():  # an inverse model that favours the common action, so the two losses differ clearly
+        [layer for layer in module.inverse_model.modules() if isinstance(layer, th.nn.Linear)][-1].bias[1] += 3.0
     obs, actions, next_obs = skewed_transitions()
     module.action_frequency.update(actions)  # as a training step does before its loss
     weights = module.action_frequency.weights()
@@ -56,7 +58,7 @@ def test_balanced_inverse_loss_is_the_class_weighted_cross_entropy(module_class)
     balanced = module.loss(obs, actions, next_obs)["inverse"]
     assert balanced == pytest.approx(float(F.cross_entropy(logits, target, weight=weights)), rel=1e-4)
     assert balanced != pytest.approx(float(F.cross_entropy(logits, target)), rel=1e-3)
-    module.balance_inverse, module.action_frequency = False, None
+    module.action_frequency = None  # the plain module
     assert module.loss(obs, actions, next_obs)["inverse"] == pytest.approx(
         float(F.cross_entropy(logits, target)), rel=1e-4
     )
