@@ -71,6 +71,9 @@ class AR4EModule(CuriosityModule):
     :param balance_inverse: weigh L_I's actions by the inverse of their running shares (default False, the
         paper's plain cross-entropy), so predicting a policy's usual action pays nothing; measured, it does not
         stop phi's runaway under a policy stuck on one action (docs/results.md, "The dead module")
+    :param feature_norm_coef: weight of a penalty on ||phi||^2 above ``feature_norm_level`` in the loss
+        (default 0, the paper: none), which bounds phi's size and leaves its directions free
+    :param feature_norm_level: the squared norm of phi above which the penalty acts (default 1.0)
     """
 
     def __init__(
@@ -95,6 +98,8 @@ class AR4EModule(CuriosityModule):
         reward_gamma: float = 0.99,
         center_reward: bool = False,
         balance_inverse: bool = False,
+        feature_norm_coef: float = 0.0,
+        feature_norm_level: float = 1.0,
     ) -> None:
         super().__init__(
             observation_space,
@@ -111,6 +116,8 @@ class AR4EModule(CuriosityModule):
             reward_gamma=reward_gamma,
             center_reward=center_reward,
             balance_inverse=balance_inverse,
+            feature_norm_coef=feature_norm_coef,
+            feature_norm_level=feature_norm_level,
         )
         if noop_action is not None and not 0 <= noop_action < self.n_actions:
             raise ValueError(f"noop_action must be an action index in [0, {self.n_actions}) or None, got {noop_action}")
@@ -133,6 +140,7 @@ class AR4EModule(CuriosityModule):
         names = ("noop_action", "beta", "gamma", "eta", "margin", "learning_rate", "losses", "feature_dim")
         names += ("feature_reduction", "reward_clip", "normalize_reward", "max_grad_norm", "detach_target")
         names += ("normalize_features", "reward_gamma", "center_reward", "balance_inverse")
+        names += ("feature_norm_coef", "feature_norm_level")
         return {name: getattr(self, name) for name in names}
 
     def encode(self, images: th.Tensor) -> Encoding:

@@ -4,6 +4,8 @@ with its parts, one Adam training pass, state save/load and parameter counts."""
 from __future__ import annotations
 
 import copy
+import dataclasses
+import math
 import os
 import pickle
 from abc import ABC, abstractmethod
@@ -58,6 +60,10 @@ class CuriosityModule(nn.Module, ABC):
     :param balance_inverse: weigh each action's term of L_I by the inverse of its running share of the
         training transitions (see :class:`ActionFrequency`), so predicting a policy's usual action pays nothing;
         False (default) is the paper's plain cross-entropy
+    :param feature_norm_coef: weight, in the loss, of the mean excess of ||phi||^2 over ``feature_norm_level``
+        (phi(s_t) and phi(s_t+1) of each transition): a bound on the features' size that leaves their directions
+        free, against phi's runaway under a policy stuck on one action; 0 (default, the paper) adds nothing
+    :param feature_norm_level: the squared norm of phi above which the penalty acts
     """
 
     def __init__(
@@ -76,8 +82,11 @@ class CuriosityModule(nn.Module, ABC):
         reward_gamma: float = 0.99,
         center_reward: bool = False,
         balance_inverse: bool = False,
+        feature_norm_coef: float = 0.0,
+        feature_norm_level: float = 1.0,
     ) -> None:
         super().__init__()
+        check_feature_norm_bound(feature_norm_coef, feature_norm_level)
         if normalize_features not in FEATURE_NORMALIZATIONS:
             raise ValueError(f"normalize_features must be False, True or 'reward', got {normalize_features!r}")
         if feature_reduction not in FEATURE_REDUCTIONS:
@@ -102,6 +111,7 @@ class CuriosityModule(nn.Module, ABC):
             IntrinsicRewardNormalizer(self.normalize_reward, reward_gamma) if self.normalize_reward else None
         )
         self.action_frequency = ActionFrequency(self.n_actions) if balance_inverse else None
+        self.feature_norm_coef, self.feature_norm_level = float(feature_norm_coef), float(feature_norm_level)
         self.n_updates = 0
         self._weights_version = 0
         # the module's own random draws (AR4E's a~); None: torch's global generator, which the policy also draws from
@@ -151,6 +161,21 @@ class CuriosityModule(nn.Module, ABC):
         :param next_encoded: :meth:`encode` of s_t+1
         :return: the loss and its parts
         """
+
+    def training_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
+        """:meth:`compute_loss` with the penalty on ||phi||^2 above ``feature_norm_level`` (weighted by
+        ``feature_norm_coef``) added to its total: the loss every training step minimises.
+
+        :param encoded: :meth:`encode` of s_t
+        :param actions: int64 a_t, shape (B,)
+        :param next_encoded: :meth:`encode` of s_t+1
+        :return: the loss and its parts, ``feature_norm_excess`` among them
+        """
+        loss = self.compute_loss(encoded, actions, next_encoded)
+        phi = th.cat([self.features(encoded), self.features(next_encoded)])
+        excess = F.relu(phi.pow(2).sum(dim=1) - self.feature_norm_level).mean()
+        total = loss.total + self.feature_norm_coef * excess if self.feature_norm_coef else loss.total
+        return dataclasses.replace(loss, total=total, feature_norm_excess=excess.detach())
 
     def error_and_next_encoding(
         self, encoded: Encoding, actions: th.Tensor, next_images: th.Tensor
@@ -304,7 +329,7 @@ class CuriosityModule(nn.Module, ABC):
             ``inverse_accuracy``
         """
         with th.no_grad():
-            return self.compute_loss(*self._encode_transitions(observations, actions, next_observations)).as_floats()
+            return self.training_loss(*self._encode_transitions(observations, actions, next_observations)).as_floats()
 
     def train_step(
         self, observations: np.ndarray, actions: np.ndarray, next_observations: np.ndarray
@@ -341,7 +366,7 @@ class CuriosityModule(nn.Module, ABC):
             self.action_frequency.update(action_tensor)
         encoded = self.encode_observations(frames)
         rows, next_rows = (th.as_tensor(r, device=self.device) for r in (observation_rows, next_observation_rows))
-        loss = self.compute_loss(select(encoded, rows), action_tensor, select(encoded, next_rows))
+        loss = self.training_loss(select(encoded, rows), action_tensor, select(encoded, next_rows))
         self.optimizer.zero_grad(set_to_none=True)
         finite = bool(th.isfinite(loss.total))
         if finite:
@@ -438,6 +463,18 @@ class CuriosityModule(nn.Module, ABC):
         module = module_class(state["observation_space"], state["action_space"], device=device, **state["config"])
         module.set_state(state)
         return module
+
+
+def check_feature_norm_bound(coef: float, level: float) -> None:
+    """Raise a ValueError naming what was expected for a bad ``feature_norm_coef`` or ``feature_norm_level``.
+
+    :param coef: the penalty's weight, a finite number >= 0
+    :param level: the squared norm above which it acts, a finite number > 0
+    """
+    for name, value, low in (("feature_norm_coef", coef, "0 or more"), ("feature_norm_level", level, "above 0")):
+        number = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        if not number or value < 0 or (name == "feature_norm_level" and value == 0):
+            raise ValueError(f"{name} must be a finite number {low}, got {value!r}")
 
 
 def _read_state(path: str | os.PathLike) -> dict[str, Any]:

@@ -44,6 +44,9 @@ class ICMModule(CuriosityModule):
     :param balance_inverse: weigh L_I's actions by the inverse of their running shares (default False, the
         paper's plain cross-entropy), so predicting a policy's usual action pays nothing; measured, it does not
         stop phi's runaway under a policy stuck on one action (docs/results.md, "The dead module")
+    :param feature_norm_coef: weight of a penalty on ||phi||^2 above ``feature_norm_level`` in the loss
+        (default 0, the paper: none), which bounds phi's size and leaves its directions free
+    :param feature_norm_level: the squared norm of phi above which the penalty acts (default 1.0)
     """
 
     def __init__(
@@ -64,6 +67,8 @@ class ICMModule(CuriosityModule):
         reward_gamma: float = 0.99,
         center_reward: bool = False,
         balance_inverse: bool = False,
+        feature_norm_coef: float = 0.0,
+        feature_norm_level: float = 1.0,
     ) -> None:
         super().__init__(
             observation_space,
@@ -80,6 +85,8 @@ class ICMModule(CuriosityModule):
             reward_gamma=reward_gamma,
             center_reward=center_reward,
             balance_inverse=balance_inverse,
+            feature_norm_coef=feature_norm_coef,
+            feature_norm_level=feature_norm_level,
         )
         self.beta, self.loss_scale = beta, loss_scale
         layout = self.layout
@@ -100,6 +107,8 @@ class ICMModule(CuriosityModule):
             "reward_gamma",
             "center_reward",
             "balance_inverse",
+            "feature_norm_coef",
+            "feature_norm_level",
         )
         return {name: getattr(self, name) for name in names}
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import torch as th
 
@@ -20,6 +20,8 @@ class CuriosityLoss:
         rewards that measure their size, not novelty
     :param relative_forward_error: mean ||phi_bar(s_t+1) - phi(s_t+1)||^2 over mean ||phi(s_t+1) - phi(s_t)||^2:
         below 1 the forward model predicts better than "nothing changes"
+    :param feature_norm_excess: mean excess of ||phi||^2 over the module's ``feature_norm_level`` (over phi(s_t)
+        and phi(s_t+1)), which ``feature_norm_coef`` weighs into ``total``; the base class fills it in
     """
 
     total: th.Tensor
@@ -29,6 +31,7 @@ class CuriosityLoss:
     inverse_accuracy: th.Tensor
     feature_norm: th.Tensor
     relative_forward_error: th.Tensor
+    feature_norm_excess: th.Tensor = field(default_factory=lambda: th.zeros(()))
 
     def as_floats(self) -> dict[str, float]:
         """:return: every part as a python float, keyed by name"""

@@ -2,7 +2,8 @@
 (a uniform policy for --rollouts rollouts of 8 x 20 steps, then TURN_RIGHT 98% of the time for a fifth as many,
 then uniform again) is replayed to modules that differ in one option, one update of 160 transitions per rollout
 as in `train`; every 10 rollouts it logs, on 800 held-out uniform transitions, inverse accuracy, mean
-||phi||^2 and each action's raw prediction error. A dead module has a huge ||phi||^2 and errors near 1e-9.
+||phi||^2, the share of it that differs between states, and each action's raw prediction error. A dead module has
+a huge ||phi||^2 and errors near 1e-9. ``--task maze`` records the stream on the 3x3 maze instead.
 
     python docs/results/probes/skewed_policy.py --seed 0 --rollouts 300 --variants plain,balanced
 
@@ -23,7 +24,7 @@ import torch as th
 from gymnasium import spaces
 
 from sb3_ar4e import AR4EModule
-from sb3_ar4e.envs import make_my_way_home_vec_env
+from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
 
 N_ENVS, N_STEPS, SKEWED_ACTION, SKEW = 8, 20, 1, 0.98  # action 1 is TURN_RIGHT
 #: the module options each variant changes: L_I weighted by the actions' shares, or one Table III row alone
@@ -32,14 +33,23 @@ VARIANTS: dict[str, dict] = {
     "balanced": {"balance_inverse": True},
     "L_I": {"losses": "L_I"},
     "L_F": {"losses": "L_F"},
+    # a penalty on ||phi||^2 above 1 (phi starts below 0.6), weighted 1 or 0.1
+    "hinge": {"feature_norm_coef": 1.0},
+    "hinge0.1": {"feature_norm_coef": 0.1},
 }
 
 Rollout = tuple[str, np.ndarray, np.ndarray, np.ndarray]
 
 
-def record(seed: int, rollouts: int) -> tuple[list[Rollout], tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """The phases' rollouts (phase, s_t, a_t, s_t+1) and 100 held-out uniform steps of 8 envs."""
-    venv = make_my_way_home_vec_env("very_sparse", n_envs=N_ENVS, seed=seed, env_kwargs={"living_reward": 0})
+def record(
+    seed: int, rollouts: int, task: str = "mywayhome"
+) -> tuple[list[Rollout], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """The phases' rollouts (phase, s_t, a_t, s_t+1) and 100 held-out uniform steps of 8 envs, on very sparse
+    MyWayHome or the 3x3 maze (the second task's counterpart of very sparse)."""
+    if task == "maze":
+        venv = make_maze_vec_env(N_ENVS, seed=seed, size="medium")
+    else:
+        venv = make_my_way_home_vec_env("very_sparse", n_envs=N_ENVS, seed=seed, env_kwargs={"living_reward": 0})
     rng = np.random.default_rng(seed)
     observation = venv.reset()
 
@@ -93,13 +103,25 @@ def replay(options: dict, seed: int, stream: list[Rollout], held_out: tuple) -> 
         module.eval()
         with th.no_grad():
             encoded = module.encode_observations(observations)
-            norm = float(module.features(encoded).pow(2).sum(dim=1).mean())
+            phi = module.features(encoded)
+            norm = float(phi.pow(2).sum(dim=1).mean())
+            # the share of ||phi||^2 that differs between states: near 0, phi is one vector for every state
+            spread = float((phi - phi.mean(dim=0)).pow(2).sum(dim=1).mean()) / max(norm, 1e-12)
             error = module.prediction_error(
                 encoded, module.action_tensor(actions), module.encode_observations(next_observations)
             ).numpy()
         accuracy = module.loss(observations, actions, next_observations)["inverse_accuracy"]
         per_action = [float(error[actions == a].mean()) for a in range(4)]
-        log.append({"rollout": k, "phase": phase, "accuracy": accuracy, "feature_norm": norm, "error": per_action})
+        log.append(
+            {
+                "rollout": k,
+                "phase": phase,
+                "accuracy": accuracy,
+                "feature_norm": norm,
+                "spread": spread,
+                "error": per_action,
+            }
+        )
     return log
 
 
@@ -108,6 +130,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the envs, the actions and the module")
     parser.add_argument("--rollouts", type=int, default=300, help="uniform rollouts before and after the skew")
     parser.add_argument("--variants", default="plain,balanced", help=f"comma-separated, of {', '.join(VARIANTS)}")
+    parser.add_argument("--task", choices=("mywayhome", "maze"), default="mywayhome", help="where the stream is")
     parser.add_argument("--cache", type=Path, help="pickle of the recorded stream: read if it exists, else written")
     parser.add_argument("--json", type=Path, help="write the logs here")
     args = parser.parse_args()
@@ -119,20 +142,20 @@ def main() -> None:
     if args.cache and args.cache.exists():
         stream, held_out = pickle.loads(args.cache.read_bytes())
     else:
-        stream, held_out = record(args.seed, args.rollouts)
+        stream, held_out = record(args.seed, args.rollouts, args.task)
         if args.cache:
             args.cache.write_bytes(pickle.dumps((stream, held_out)))
     logs = {}
     for name in variants:
         start = time.time()
         logs[name] = replay(VARIANTS[name], args.seed, stream, held_out)
-        print(f"{name} ({time.time() - start:.0f} s): rollout, phase, inverse accuracy, ||phi||^2, error per action")
+        columns = "rollout, phase, inverse accuracy, ||phi||^2, spread, error per action"
+        print(f"{name} ({time.time() - start:.0f} s): {columns}")
         for row in logs[name]:
             if row["rollout"] % 60 == 0 or row["phase"] == "skew":
                 errors = " ".join(f"{e:.2g}" for e in row["error"])
-                print(
-                    f"  {row['rollout']:4d} {row['phase']:7s} {row['accuracy']:.3f} {row['feature_norm']:8.3g} {errors}"
-                )
+                reading = f"{row['accuracy']:.3f} {row['feature_norm']:8.3g} {row['spread']:.3f}"
+                print(f"  {row['rollout']:4d} {row['phase']:7s} {reading} {errors}")
     if args.json:
         args.json.write_text(json.dumps(logs))
 
