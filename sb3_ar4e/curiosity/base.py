@@ -169,13 +169,16 @@ class CuriosityModule(nn.Module, ABC):
         :param encoded: :meth:`encode` of s_t
         :param actions: int64 a_t, shape (B,)
         :param next_encoded: :meth:`encode` of s_t+1
-        :return: the loss and its parts, ``feature_norm_excess`` among them
+        :return: the loss and its parts, ``feature_norm_excess`` and ``feature_spread`` among them
         """
         loss = self.compute_loss(encoded, actions, next_encoded)
         phi = th.cat([self.features(encoded), self.features(next_encoded)])
-        excess = F.relu(phi.pow(2).sum(dim=1) - self.feature_norm_level).mean()
+        squared_norm = phi.pow(2).sum(dim=1)
+        excess = F.relu(squared_norm - self.feature_norm_level).mean()
         total = loss.total + self.feature_norm_coef * excess if self.feature_norm_coef else loss.total
-        return dataclasses.replace(loss, total=total, feature_norm_excess=excess.detach())
+        with th.no_grad():
+            spread = phi.var(dim=0, unbiased=False).sum() / squared_norm.mean().clamp_min(1e-12)
+        return dataclasses.replace(loss, total=total, feature_norm_excess=excess.detach(), feature_spread=spread)
 
     def error_and_next_encoding(
         self, encoded: Encoding, actions: th.Tensor, next_images: th.Tensor

@@ -22,6 +22,9 @@ class CuriosityLoss:
         below 1 the forward model predicts better than "nothing changes"
     :param feature_norm_excess: mean excess of ||phi||^2 over the module's ``feature_norm_level`` (over phi(s_t)
         and phi(s_t+1)), which ``feature_norm_coef`` weighs into ``total``; the base class fills it in
+    :param feature_spread: the share of the batch's mean ||phi||^2 that differs between its states (the summed
+        variance of phi over the batch, over the mean ||phi||^2): near 0, phi is one vector for every state and
+        the module is dead, whatever its loss; the base class fills it in
     """
 
     total: th.Tensor
@@ -32,6 +35,7 @@ class CuriosityLoss:
     feature_norm: th.Tensor
     relative_forward_error: th.Tensor
     feature_norm_excess: th.Tensor = field(default_factory=lambda: th.zeros(()))
+    feature_spread: th.Tensor = field(default_factory=lambda: th.zeros(()))
 
     def as_floats(self) -> dict[str, float]:
         """:return: every part as a python float, keyed by name"""

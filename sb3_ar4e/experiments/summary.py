@@ -23,6 +23,7 @@ WINDOW_SCALARS: tuple[str, ...] = (
     "curiosity/intrinsic_reward_mean",
     "curiosity/inverse_accuracy",
     "curiosity/feature_norm",
+    "curiosity/feature_spread",
     "curiosity/relative_forward_error",
     "train/entropy_loss",
     # self-imitation's pull: its loss, and the share of replayed steps whose return still beat their value

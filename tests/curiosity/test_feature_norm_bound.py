@@ -1,4 +1,5 @@
-"""The penalty on ||phi||^2 above a level (``feature_norm_coef``, ``feature_norm_level``)."""
+"""What every module's training loss adds about phi's size: the penalty on ||phi||^2 above a level
+(``feature_norm_coef``, ``feature_norm_level``) and the diagnostic of phi's spread between states."""
 
 import numpy as np
 import pytest
@@ -49,6 +50,20 @@ def test_the_penalty_is_the_weighted_mean_excess_over_the_level(module_class):
     assert on["feature_norm_excess"] == pytest.approx(expected_excess, rel=1e-5)
     assert off["inverse"] == pytest.approx(on["inverse"], rel=1e-6)
     assert on["total"] == pytest.approx(off["total"] + 2.5 * expected_excess, rel=1e-5)
+
+
+@pytest.mark.parametrize("module_class", [AR4EModule, ICMModule])
+def test_spread_is_the_share_of_phi_that_differs_between_states(module_class):
+    obs, actions, next_obs = transitions()
+    module = module_class(OBS, ACTIONS)
+    with th.no_grad():
+        phi = module.features(module.encode_observations(np.concatenate([obs, next_obs])))
+    expected = float((phi - phi.mean(dim=0)).pow(2).sum(dim=1).mean() / phi.pow(2).sum(dim=1).mean())
+    assert 0 < expected < 1
+    assert module.loss(obs, actions, next_obs)["feature_spread"] == pytest.approx(expected, rel=1e-4)
+    # one frame everywhere: phi is one vector for every state, the dead module's signature
+    same = np.repeat(obs[:1], len(obs), axis=0)
+    assert module.loss(same, actions, same)["feature_spread"] == pytest.approx(0.0, abs=1e-5)
 
 
 def test_training_with_the_penalty_brings_a_long_phi_back_towards_the_level():
