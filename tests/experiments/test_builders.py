@@ -11,7 +11,8 @@ from sb3_ar4e.experiments.builders import make_curiosity_module, make_env
 
 @pytest.mark.parametrize(("method", "module_class"), [("ar4e", AR4EModule), ("icm", ICMModule)])
 def test_the_modules_reward_fields_come_from_the_config(method, module_class):
-    config = TrainConfig(method=method, n_envs=1, device="cpu", center_reward=True, eta=0.02)
+    bound = {"feature_norm_coef": 1.0, "feature_norm_level": 20.0}  # as `--set 'curiosity_kwargs={...}'` gives it
+    config = TrainConfig(method=method, n_envs=1, device="cpu", center_reward=True, eta=0.02, curiosity_kwargs=bound)
     venv = make_env(config)
     try:
         module = make_curiosity_module(config, venv)
@@ -20,6 +21,7 @@ def test_the_modules_reward_fields_come_from_the_config(method, module_class):
     assert isinstance(module, module_class)
     assert module.center_reward and module.reward_center is not None
     assert (module.eta, module.normalize_reward) == (0.02, "action")
+    assert (module.feature_norm_coef, module.feature_norm_level) == (1.0, 20.0)
 
 
 def test_centring_is_a_curiosity_field():
