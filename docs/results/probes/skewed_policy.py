@@ -33,9 +33,11 @@ VARIANTS: dict[str, dict] = {
     "balanced": {"balance_inverse": True},
     "L_I": {"losses": "L_I"},
     "L_F": {"losses": "L_F"},
-    # a penalty on ||phi||^2 above 1 (phi starts below 0.6), weighted 1 or 0.1
+    # a penalty on ||phi||^2 above 1 (phi starts below 0.6), weighted 1 or 0.1; or above 30, which leaves the
+    # 10-24 of the healthy modules of the very sparse runs alone
     "hinge": {"feature_norm_coef": 1.0},
     "hinge0.1": {"feature_norm_coef": 0.1},
+    "hinge30": {"feature_norm_coef": 1.0, "feature_norm_level": 30.0},
 }
 
 Rollout = tuple[str, np.ndarray, np.ndarray, np.ndarray]
