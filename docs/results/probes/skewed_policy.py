@@ -14,16 +14,20 @@ normalize_reward="action". `--cache FILE` keeps the recorded stream (about 380 M
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import pickle
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
 
 from sb3_ar4e import AR4EModule
+from sb3_ar4e.curiosity.encoding import Encoding
+from sb3_ar4e.curiosity.loss import CuriosityLoss
 from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
 
 N_ENVS, N_STEPS, SKEWED_ACTION, SKEW = 8, 20, 1, 0.98  # action 1 is TURN_RIGHT
@@ -38,7 +42,11 @@ VARIANTS: dict[str, dict] = {
     "hinge": {"feature_norm_coef": 1.0},
     "hinge0.1": {"feature_norm_coef": 0.1},
     "hinge30": {"feature_norm_coef": 1.0, "feature_norm_level": 30.0},
+    # a penalty on the part of ||phi||^2 that every state shares, ||batch mean of phi||^2, above 1: the dead
+    # module's phi is that part alone, while a learning module's grows the part that differs between states
+    "shared1": {"shared_norm_coef": 1.0},
 }
+SHARED_NORM_LEVEL = 1.0
 
 Rollout = tuple[str, np.ndarray, np.ndarray, np.ndarray]
 
@@ -81,10 +89,25 @@ def record(
         venv.close()
 
 
+class SharedNormBoundedAR4E(AR4EModule):
+    """AR4E with ``shared_norm_coef`` x relu(||batch mean of phi||^2 - SHARED_NORM_LEVEL) added to its loss."""
+
+    def __init__(self, *args: Any, shared_norm_coef: float, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.shared_norm_coef = shared_norm_coef
+
+    def training_loss(self, encoded: Encoding, actions: th.Tensor, next_encoded: Encoding) -> CuriosityLoss:
+        loss = super().training_loss(encoded, actions, next_encoded)
+        shared = th.cat([self.features(encoded), self.features(next_encoded)]).mean(dim=0).pow(2).sum()
+        penalty = self.shared_norm_coef * th.relu(shared - SHARED_NORM_LEVEL)
+        return dataclasses.replace(loss, total=loss.total + penalty)
+
+
 def replay(options: dict, seed: int, stream: list[Rollout], held_out: tuple) -> list[dict]:
     """Train a fresh module on the stream; the held-out diagnostics every 10 rollouts."""
     th.manual_seed(seed)
-    module = AR4EModule(
+    module_class = SharedNormBoundedAR4E if "shared_norm_coef" in options else AR4EModule
+    module = module_class(
         spaces.Box(0, 255, (1, 42, 42), np.uint8),
         spaces.Discrete(4),
         noop_action=3,
