@@ -72,7 +72,9 @@ class AR4EModule(CuriosityModule):
         paper's plain cross-entropy), so predicting a policy's usual action pays nothing; measured, it does not
         stop phi's runaway under a policy stuck on one action (docs/results.md, "The dead module")
     :param feature_norm_coef: weight of a penalty on ||phi||^2 above ``feature_norm_level`` in the loss
-        (default 0, the paper: none), which bounds phi's size and leaves its directions free
+        (default 0, the paper: none), which bounds phi's size and leaves its directions free; measured, it stops
+        the dead module in a probe, but no fixed level suits both tasks yet (docs/results.md, "A bound on phi's
+        size")
     :param feature_norm_level: the squared norm of phi above which the penalty acts (default 1.0)
     """
 
