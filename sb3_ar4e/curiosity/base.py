@@ -21,7 +21,7 @@ from torch.nn import functional as F
 from sb3_ar4e.atomic import atomic_open
 from sb3_ar4e.curiosity.action_balance import ActionFrequency
 from sb3_ar4e.curiosity.encoding import Encoding, select
-from sb3_ar4e.curiosity.loss import CuriosityLoss
+from sb3_ar4e.curiosity.loss import CuriosityLoss, feature_spread
 from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, RunningMean, normalization_mode
 from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
 from sb3_ar4e.networks import count_parameters
@@ -62,7 +62,9 @@ class CuriosityModule(nn.Module, ABC):
         False (default) is the paper's plain cross-entropy
     :param feature_norm_coef: weight, in the loss, of the mean excess of ||phi||^2 over ``feature_norm_level``
         (phi(s_t) and phi(s_t+1) of each transition): a bound on the features' size that leaves their directions
-        free, against phi's runaway under a policy stuck on one action; 0 (default, the paper) adds nothing
+        free, against phi's runaway under a policy stuck on one action; 0 (default, the paper) adds nothing.
+        Measured, it stops the dead module in a probe, but no fixed level suits both tasks yet (docs/results.md,
+        "A bound on phi's size")
     :param feature_norm_level: the squared norm of phi above which the penalty acts
     """
 
@@ -173,12 +175,11 @@ class CuriosityModule(nn.Module, ABC):
         """
         loss = self.compute_loss(encoded, actions, next_encoded)
         phi = th.cat([self.features(encoded), self.features(next_encoded)])
-        squared_norm = phi.pow(2).sum(dim=1)
-        excess = F.relu(squared_norm - self.feature_norm_level).mean()
+        excess = F.relu(phi.pow(2).sum(dim=1) - self.feature_norm_level).mean()
         total = loss.total + self.feature_norm_coef * excess if self.feature_norm_coef else loss.total
-        with th.no_grad():
-            spread = phi.var(dim=0, unbiased=False).sum() / squared_norm.mean().clamp_min(1e-12)
-        return dataclasses.replace(loss, total=total, feature_norm_excess=excess.detach(), feature_spread=spread)
+        return dataclasses.replace(
+            loss, total=total, feature_norm_excess=excess.detach(), feature_spread=feature_spread(phi)
+        )
 
     def error_and_next_encoding(
         self, encoded: Encoding, actions: th.Tensor, next_images: th.Tensor
@@ -474,10 +475,14 @@ def check_feature_norm_bound(coef: float, level: float) -> None:
     :param coef: the penalty's weight, a finite number >= 0
     :param level: the squared norm above which it acts, a finite number > 0
     """
-    for name, value, low in (("feature_norm_coef", coef, "0 or more"), ("feature_norm_level", level, "above 0")):
-        number = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-        if not number or value < 0 or (name == "feature_norm_level" and value == 0):
-            raise ValueError(f"{name} must be a finite number {low}, got {value!r}")
+
+    def finite(value: Any) -> bool:
+        return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+    if not (finite(coef) and coef >= 0):
+        raise ValueError(f"feature_norm_coef must be a finite number 0 or more, got {coef!r}")
+    if not (finite(level) and level > 0):
+        raise ValueError(f"feature_norm_level must be a finite number above 0, got {level!r}")
 
 
 def _read_state(path: str | os.PathLike) -> dict[str, Any]:

@@ -44,11 +44,9 @@ class ICMModule(CuriosityModule):
     :param balance_inverse: weigh L_I's actions by the inverse of their running shares (default False, the
         paper's plain cross-entropy), so predicting a policy's usual action pays nothing; measured, it does not
         stop phi's runaway under a policy stuck on one action (docs/results.md, "The dead module")
-    :param feature_norm_coef: weight of a penalty on ||phi||^2 above ``feature_norm_level`` in the loss
-        (default 0, the paper: none), which bounds phi's size and leaves its directions free; measured, it stops
-        the dead module in a probe, but no fixed level suits both tasks yet (docs/results.md, "A bound on phi's
-        size")
-    :param feature_norm_level: the squared norm of phi above which the penalty acts (default 1.0)
+    :param feature_norm_coef: weight of the penalty on ||phi||^2 above ``feature_norm_level`` (default 0, the
+        paper: none; see :class:`~sb3_ar4e.curiosity.base.CuriosityModule`)
+    :param feature_norm_level: the squared norm of phi above which it acts (default 1.0)
     """
 
     def __init__(

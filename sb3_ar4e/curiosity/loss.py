@@ -57,3 +57,14 @@ def feature_diagnostics(
         change = (next_features - features).pow(2).sum(dim=1).mean()
         error = (prediction - next_features).pow(2).sum(dim=1).mean()
         return norm, error / change.clamp_min(1e-12)
+
+
+def feature_spread(features: th.Tensor) -> th.Tensor:
+    """The share of the mean ||phi||^2 that differs between states: phi's variance over the batch, summed over
+    its dims, over the mean ||phi||^2 (0 when phi is one vector for every state, the dead module's signature).
+
+    :param features: phi of a batch of states, shape (B, d)
+    :return: a scalar in [0, 1], without gradients
+    """
+    with th.no_grad():
+        return features.var(dim=0, unbiased=False).sum() / features.pow(2).sum(dim=1).mean().clamp_min(1e-12)

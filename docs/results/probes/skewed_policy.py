@@ -27,7 +27,7 @@ from gymnasium import spaces
 
 from sb3_ar4e import AR4EModule
 from sb3_ar4e.curiosity.encoding import Encoding
-from sb3_ar4e.curiosity.loss import CuriosityLoss
+from sb3_ar4e.curiosity.loss import CuriosityLoss, feature_spread
 from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
 
 N_ENVS, N_STEPS, SKEWED_ACTION, SKEW = 8, 20, 1, 0.98  # action 1 is TURN_RIGHT
@@ -129,9 +129,7 @@ def replay(options: dict, seed: int, stream: list[Rollout], held_out: tuple) -> 
         with th.no_grad():
             encoded = module.encode_observations(observations)
             phi = module.features(encoded)
-            norm = float(phi.pow(2).sum(dim=1).mean())
-            # the share of ||phi||^2 that differs between states: near 0, phi is one vector for every state
-            spread = float((phi - phi.mean(dim=0)).pow(2).sum(dim=1).mean()) / max(norm, 1e-12)
+            norm, spread = float(phi.pow(2).sum(dim=1).mean()), float(feature_spread(phi))
             error = module.prediction_error(
                 encoded, module.action_tensor(actions), module.encode_observations(next_observations)
             ).numpy()
