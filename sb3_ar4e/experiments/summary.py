@@ -54,9 +54,18 @@ def _mean(values: np.ndarray) -> float | None:
     return float(values.mean()) if len(values) else None
 
 
+def _correlation(x: np.ndarray, y: np.ndarray) -> float | None:
+    keep = np.isfinite(x) & np.isfinite(y)
+    x, y = x[keep], y[keep]
+    return float(np.corrcoef(x, y)[0, 1]) if len(x) >= 3 and x.std() > 0 and y.std() > 0 else None
+
+
 def window_rows(run_dir: str | os.PathLike, window: int = 100_000) -> list[dict[str, Any]]:
     """One row per ``window`` env steps: episodes that ended in it, their success ratio, mean extrinsic and
-    intrinsic return, distinct map cells per episode, and the mean of every TensorBoard diagnostic over it.
+    intrinsic return, distinct map cells per episode, the correlation of an episode's cells with its mean r_i
+    per step (``cells_intrinsic_reward_correlation``: above 0 when the episodes that cover more of the map are
+    paid more, so curiosity pays exploring; None with fewer than 3 episodes or no spread), and the mean of every
+    TensorBoard diagnostic over it.
 
     :param run_dir: a run directory
     :param window: env steps per row
@@ -72,16 +81,22 @@ def window_rows(run_dir: str | os.PathLike, window: int = 100_000) -> list[dict[
     last_step = max(
         [int(episodes["step"].max()) if len(episodes["step"]) else 0] + [int(s[-1]) for s, _ in scalars.values()]
     )
+    # per step, so that a short (successful) episode's smaller intrinsic return does not count against it
+    intrinsic_per_step = episodes["intrinsic_return"] / np.maximum(episodes["length"], 1)
     rows = []
     for end in range(window, last_step + window, window):
         ended = (episodes["step"] > end - window) & (episodes["step"] <= end)
+        with_cells = ended[: len(cells)]
         row: dict[str, Any] = {
             "until_step": end,
             "episodes": int(ended.sum()),
             "success": _mean(episodes["success"][ended]),
             "extrinsic_return": _mean(episodes["extrinsic_return"][ended]),
             "intrinsic_return": _mean(episodes["intrinsic_return"][ended]),
-            "cells_per_episode": _mean(cells[ended[: len(cells)]]) if len(cells) else None,
+            "cells_per_episode": _mean(cells[with_cells]) if len(cells) else None,
+            "cells_intrinsic_reward_correlation": _correlation(
+                cells[with_cells], intrinsic_per_step[: len(cells)][with_cells]
+            ),
         }
         for tag, (steps, values) in sorted(scalars.items()):
             row[tag] = _mean(values[(steps > end - window) & (steps <= end)])

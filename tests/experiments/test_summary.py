@@ -3,6 +3,7 @@
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from sb3_ar4e.experiments import summary, train
@@ -64,3 +65,35 @@ def test_an_episode_logged_while_the_summary_reads_is_left_out(trained_run, tmp_
     (row,) = summary.window_rows(run)
     assert row["episodes"] == episodes_before
     assert row["cells_per_episode"] >= 1
+
+
+def _run_with_episodes(run_dir, cells, intrinsic_returns, lengths):
+    """A run dir whose env-0 episodes visit ``cells[k]`` distinct map cells and earn ``intrinsic_returns[k]``."""
+    (run_dir / "tensorboard").mkdir(parents=True)
+    ends = np.cumsum(lengths)
+    with open(run_dir / "episodes.csv", "w") as episodes, open(run_dir / "positions.csv", "w") as positions:
+        episodes.write("step,extrinsic_return,length,success,intrinsic_return,env,time_s\n")
+        positions.write("step,env,x,y\n")
+        for end, length, n_cells, intrinsic in zip(ends, lengths, cells, intrinsic_returns, strict=True):
+            episodes.write(f"{end},0,{length},0,{intrinsic},0,1.0\n")
+            for j in range(n_cells):  # one position in each of n_cells cells, 64 map units apart
+                positions.write(f"{end - length + 1 + j},0,{64 * j + 1},1\n")
+    return run_dir
+
+
+@pytest.mark.parametrize("sign", [1, -1])
+def test_the_summary_says_whether_the_episodes_that_cover_more_earn_more_intrinsic_reward(tmp_path, sign):
+    cells = [1, 2, 3, 4, 5]
+    # the same r_i per step times a length that varies: per step the reward follows the cells exactly
+    lengths = [10, 20, 10, 20, 10]
+    per_step = [0.01 * (1 + sign * 0.1 * c) for c in cells]
+    run = _run_with_episodes(tmp_path, cells, [r * n for r, n in zip(per_step, lengths, strict=True)], lengths)
+    (row,) = window_rows(run)
+    assert row["cells_per_episode"] == pytest.approx(3.0)
+    assert row["cells_intrinsic_reward_correlation"] == pytest.approx(sign * 1.0)
+
+
+def test_the_correlation_is_none_without_a_spread(tmp_path):
+    run = _run_with_episodes(tmp_path, [3, 3, 3, 3], [0.5, 0.6, 0.7, 0.8], [10, 10, 10, 10])
+    (row,) = window_rows(run)
+    assert row["cells_intrinsic_reward_correlation"] is None

@@ -26,14 +26,14 @@ FORWARD_BIAS = [0.55, 0.15, 0.15, 0.15]  # a walk that travels, so every band ge
 
 
 def errors_by_place(module: CuriosityModule, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Prediction errors, actions and distances from the sparse start of a random walk's transitions."""
+    """Prediction errors, actions and (x, y) positions after the step of a random walk's transitions."""
     venv = make_my_way_home_vec_env("dense", n_envs=8, seed=seed)
     names = venv.get_attr("action_names", [0])[0]
     order = [names.index(name) for name in ("MOVE_FORWARD", "TURN_RIGHT", "TURN_LEFT", "NOOP")]
     probabilities = np.zeros(len(names))
     probabilities[order] = FORWARD_BIAS
     rng = np.random.default_rng(seed)
-    errors, actions, distances = [], [], []
+    errors, actions, positions = [], [], []
     try:
         observations = venv.reset()
         for _ in range(steps):
@@ -48,11 +48,11 @@ def errors_by_place(module: CuriosityModule, steps: int, seed: int) -> tuple[np.
                 )
                 errors.append(module.prediction_error(encoded, action_tensor, next_encoded).cpu().numpy())
             actions.append(action)
-            distances.append([np.hypot(*np.subtract(info["position"], SPARSE_START)) for info in infos])
+            positions.append([info["position"] for info in infos])
             observations = new_observations
     finally:
         venv.close()
-    return np.concatenate(errors), np.concatenate(actions), np.concatenate(distances)
+    return np.concatenate(errors), np.concatenate(actions), np.concatenate(positions)
 
 
 def main() -> None:
@@ -60,7 +60,8 @@ def main() -> None:
     for run in runs:
         checkpoint = latest_checkpoint(run)
         module = CuriosityModule.load(checkpoint / MODULE_FILE, device="cpu")
-        errors, actions, distances = errors_by_place(module, steps=1500, seed=0)
+        errors, actions, positions = errors_by_place(module, steps=1500, seed=0)
+        distances = np.hypot(*(positions - SPARSE_START).T)
         start = distances < BANDS[0][1]
         print(f"\n{run.name} ({checkpoint.name}): error / start-room error of the same action")
         print("| band (units from start) | transitions | " + " | ".join(f"action {a}" for a in range(4)) + " |")
