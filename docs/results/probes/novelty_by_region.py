@@ -25,15 +25,19 @@ BANDS = [(0, 150), (150, 400), (400, 700), (700, 2000)]  # distance from the spa
 FORWARD_BIAS = [0.55, 0.15, 0.15, 0.15]  # a walk that travels, so every band gets transitions
 
 
-def errors_by_place(module: CuriosityModule, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Prediction errors, actions and (x, y) positions after the step of a random walk's transitions."""
+def errors_by_place(
+    module: CuriosityModule, steps: int, seed: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Prediction errors, actions, (x, y) positions after the step, and the action before (-1 at an episode's
+    first step) of a random walk's transitions."""
     venv = make_my_way_home_vec_env("dense", n_envs=8, seed=seed)
     names = venv.get_attr("action_names", [0])[0]
     order = [names.index(name) for name in ("MOVE_FORWARD", "TURN_RIGHT", "TURN_LEFT", "NOOP")]
     probabilities = np.zeros(len(names))
     probabilities[order] = FORWARD_BIAS
     rng = np.random.default_rng(seed)
-    errors, actions, positions = [], [], []
+    errors, actions, positions, previous_actions = [], [], [], []
+    previous = np.full(8, -1)
     try:
         observations = venv.reset()
         for _ in range(steps):
@@ -48,11 +52,13 @@ def errors_by_place(module: CuriosityModule, steps: int, seed: int) -> tuple[np.
                 )
                 errors.append(module.prediction_error(encoded, action_tensor, next_encoded).cpu().numpy())
             actions.append(action)
+            previous_actions.append(previous)
+            previous = np.where(dones, -1, action)
             positions.append([info["position"] for info in infos])
             observations = new_observations
     finally:
         venv.close()
-    return np.concatenate(errors), np.concatenate(actions), np.concatenate(positions)
+    return tuple(np.concatenate(parts) for parts in (errors, actions, positions, previous_actions))
 
 
 def main() -> None:
@@ -60,7 +66,7 @@ def main() -> None:
     for run in runs:
         checkpoint = latest_checkpoint(run)
         module = CuriosityModule.load(checkpoint / MODULE_FILE, device="cpu")
-        errors, actions, positions = errors_by_place(module, steps=1500, seed=0)
+        errors, actions, positions, _ = errors_by_place(module, steps=1500, seed=0)
         distances = np.hypot(*(positions - SPARSE_START).T)
         start = distances < BANDS[0][1]
         print(f"\n{run.name} ({checkpoint.name}): error / start-room error of the same action")
