@@ -22,11 +22,10 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import torch as th
-from gymnasium import spaces
+from random_transitions import run_settings_module
 
 import sb3_ar4e  # noqa: F401  (registers the envs)
 from sb3_ar4e.curiosity.base import CuriosityModule
-from sb3_ar4e.curiosity.methods import build_curiosity_module
 from sb3_ar4e.envs import VERY_SPARSE_SPAWN_POSITION
 
 STACK = 4  # frames kept per state; a 1-frame module reads the last of them
@@ -81,22 +80,7 @@ def errors(module: CuriosityModule, stream: Stream, stack: int) -> np.ndarray:
 def trained_module(home: Stream, stack: int, seed: int) -> CuriosityModule:
     """An AR4E module trained on ``home`` in 160-transition rollouts, 2 epochs of batches of 40 each."""
     th.manual_seed(seed)
-    module = build_curiosity_module(
-        "ar4e",
-        spaces.Box(0, 255, (stack, 42, 42), np.uint8),
-        spaces.Discrete(len(ACTIONS)),
-        noop_action=ACTIONS.index("NOOP"),
-        eta=0.01,
-        beta=0.4,
-        learning_rate=1e-3,
-        device="cpu",
-        normalize_features="reward",
-        normalize_reward="action",
-        reward_gamma=0.99,
-        gamma=1.0,
-        margin=3e-5,
-        losses="L_F+L_I",
-    )
+    module = run_settings_module(frames=stack)
     frames, observation_rows, next_rows, actions, _ = home
     channels = slice(STACK - stack, STACK)
     rng = np.random.default_rng(seed)

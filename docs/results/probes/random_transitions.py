@@ -2,10 +2,34 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Any
 
-from sb3_ar4e import AR4ERewardWrapper, CuriosityModule
+import numpy as np
+from gymnasium import spaces
+
+from sb3_ar4e import AR4EModule, AR4ERewardWrapper, CuriosityModule
 from sb3_ar4e.envs import action_names, make_my_way_home_vec_env
+
+
+def run_settings_module(frames: int = 1, module_class: type[AR4EModule] = AR4EModule, **options: Any) -> AR4EModule:
+    """A fresh AR4E module with the training runs' settings (eta 0.01, the module's learning rate 1e-3, phi
+    normalised for the reward, r_i divided by each action's mean) for 42x42 frames and the 4 default actions.
+
+    :param frames: frames per state (``frame_stack``)
+    :param module_class: AR4EModule or a probe's subclass of it
+    :param options: further module arguments
+    """
+    return module_class(
+        spaces.Box(0, 255, (frames, 42, 42), np.uint8),
+        spaces.Discrete(4),
+        noop_action=3,  # NOOP, last of the default actions
+        eta=0.01,
+        learning_rate=1e-3,
+        normalize_features="reward",
+        normalize_reward="action",
+        device="cpu",
+        **options,
+    )
 
 
 def random_transitions(

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 import torch as th
-from gymnasium import spaces
+from random_transitions import run_settings_module
 
 from sb3_ar4e import AR4EModule
 from sb3_ar4e.curiosity.encoding import Encoding
@@ -107,17 +107,7 @@ def replay(options: dict, seed: int, stream: list[Rollout], held_out: tuple) -> 
     """Train a fresh module on the stream; the held-out diagnostics every 10 rollouts."""
     th.manual_seed(seed)
     module_class = SharedNormBoundedAR4E if "shared_norm_coef" in options else AR4EModule
-    module = module_class(
-        spaces.Box(0, 255, (1, 42, 42), np.uint8),
-        spaces.Discrete(4),
-        noop_action=3,
-        eta=0.01,
-        learning_rate=1e-3,
-        normalize_features="reward",
-        normalize_reward="action",
-        device="cpu",
-        **options,
-    )
+    module = run_settings_module(module_class=module_class, **options)
     rng, log = np.random.default_rng(seed), []
     observations, actions, next_observations = held_out
     for k, (phase, obs, act, next_obs) in enumerate(stream, start=1):
