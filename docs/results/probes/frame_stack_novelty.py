@@ -62,16 +62,20 @@ def collect(env_id: str, steps: int, seed: int) -> Stream:
     return np.stack(frames), np.array(observation_rows), np.array(next_rows), np.array(actions), np.array(positions)
 
 
-def errors(module: CuriosityModule, stream: Stream, stack: int) -> np.ndarray:
-    """The module's prediction error on every transition of the stream, from its last ``stack`` frames."""
+def transitions(stream: Stream, rows: slice | np.ndarray, stack: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """s_t, a_t and s_t+1 of the stream's transitions at ``rows``, each state its last ``stack`` frames."""
     frames, observation_rows, next_rows, actions, _ = stream
     channels = slice(STACK - stack, STACK)
+    return frames[observation_rows[rows], channels], actions[rows], frames[next_rows[rows], channels]
+
+
+def errors(module: CuriosityModule, stream: Stream, stack: int) -> np.ndarray:
+    """The module's prediction error on every transition of the stream, from its last ``stack`` frames."""
     parts = []
     with th.inference_mode():
-        for i in range(0, len(actions), 2000):
-            rows = slice(i, i + 2000)
+        for i in range(0, len(stream[3]), 2000):
             encoded, action_tensor, next_encoded = module._encode_transitions(
-                frames[observation_rows[rows], channels], actions[rows], frames[next_rows[rows], channels]
+                *transitions(stream, slice(i, i + 2000), stack)
             )
             parts.append(module.prediction_error(encoded, action_tensor, next_encoded).cpu().numpy())
     return np.concatenate(parts)
@@ -81,16 +85,12 @@ def trained_module(home: Stream, stack: int, seed: int) -> CuriosityModule:
     """An AR4E module trained on ``home`` in 160-transition rollouts, 2 epochs of batches of 40 each."""
     th.manual_seed(seed)
     module = run_settings_module(frames=stack)
-    frames, observation_rows, next_rows, actions, _ = home
-    channels = slice(STACK - stack, STACK)
     rng = np.random.default_rng(seed)
-    for start in range(0, len(actions) - 159, 160):
+    for start in range(0, len(home[3]) - 159, 160):
         for _ in range(2):
             order = rng.permutation(np.arange(start, start + 160))
             for batch in np.split(order, 4):
-                module.train_step(
-                    frames[observation_rows[batch], channels], actions[batch], frames[next_rows[batch], channels]
-                )
+                module.train_step(*transitions(home, batch, stack))
     module.eval()
     return module
 
@@ -130,11 +130,7 @@ def main() -> None:
             home_errors = errors(module, home, stack)
             action_means = np.array([home_errors[home[3] == a].mean() for a in range(len(ACTIONS))])
             ratio = errors(module, walk, stack) / action_means[walk_actions]
-            frames, observation_rows, next_rows, actions, _ = home
-            last, channels = slice(-2000, None), slice(STACK - stack, STACK)
-            accuracy = module.loss(
-                frames[observation_rows[last], channels], actions[last], frames[next_rows[last], channels]
-            )["inverse_accuracy"]
+            accuracy = module.loss(*transitions(home, slice(-2000, None), stack))["inverse_accuracy"]
             by_band = [ratio[(distance >= low) & (distance < high)].mean() for low, high in BANDS]
             by_action = [
                 ratio[far & (walk_actions == a)].mean() / ratio[near & (walk_actions == a)].mean()
