@@ -9,7 +9,8 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
-from sb3_ar4e.curiosity.novelty import EpisodicNovelty
+from sb3_ar4e.curiosity.novelty import EpisodicNovelty, make_episodic_novelty
+from sb3_ar4e.curiosity.reachability import EpisodicReachability
 from sb3_ar4e.curiosity.spaces import spaces_match
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
 from sb3_ar4e.success_fade import SuccessFade
@@ -61,8 +62,9 @@ class AR4ERewardWrapper(VecEnvWrapper):
     :param max_recorded_steps: keep at most this many recent steps when nothing pops them
     :param episodic_novelty: multiply r_i by 1 / sqrt(visits of s_t+1's code in the episode): ``"phi"``
         (SimHash of the module's features), ``"frame"`` (a coarse frame), ``"position"`` (the map cell of
-        ``info["position"]``, an oracle place code), an :class:`EpisodicNovelty`, or None (default, the paper's
-        reward)
+        ``info["position"]``, an oracle place code), an :class:`EpisodicNovelty`; or by 1 - similarity to the
+        episode's memory of places, ``"reachability"`` or an :class:`EpisodicReachability`; or None (default, the
+        paper's reward)
     :param total_reward_clip: clip r_e + r_i to [-c, c], as the ICM reference clips its total reward to
         [-1, 1]; None (default) does not clip
     :param success_fade: multiply r_i by ``max(0, 1 - s / success_fade)``, ``s`` the success share of the
@@ -79,7 +81,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         extrinsic_only: bool = False,
         record_transitions: bool = True,
         max_recorded_steps: int = 10_000,
-        episodic_novelty: str | EpisodicNovelty | None = None,
+        episodic_novelty: str | EpisodicNovelty | EpisodicReachability | None = None,
         total_reward_clip: float | None = None,
         success_fade: float | SuccessFade | None = None,
     ) -> None:
@@ -115,7 +117,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
             )
         self.module = module
         if isinstance(episodic_novelty, str):
-            episodic_novelty = EpisodicNovelty(episodic_novelty)
+            episodic_novelty = make_episodic_novelty(episodic_novelty)
         self.episodic_novelty = episodic_novelty
         self.reward_stream = IntrinsicRewardStream(module, episodic_novelty)
         self.total_reward_clip = total_reward_clip

@@ -5,7 +5,8 @@ from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.icm import ICMModule
 from sb3_ar4e.curiosity.loss import CuriosityLoss
 from sb3_ar4e.curiosity.methods import CURIOSITY_METHODS, build_curiosity_module
-from sb3_ar4e.curiosity.novelty import EpisodicNovelty
+from sb3_ar4e.curiosity.novelty import EpisodicNovelty, make_episodic_novelty
+from sb3_ar4e.curiosity.reachability import EpisodicReachability, ReachabilityNetwork
 
 __all__ = [
     "CURIOSITY_METHODS",
@@ -14,7 +15,10 @@ __all__ = [
     "CuriosityLoss",
     "CuriosityModule",
     "EpisodicNovelty",
+    "EpisodicReachability",
     "ICMModule",
+    "ReachabilityNetwork",
     "build_curiosity_module",
+    "make_episodic_novelty",
     "parse_loss_row",
 ]

@@ -31,9 +31,14 @@ from typing import Any
 import cv2
 import numpy as np
 
+from sb3_ar4e.curiosity.reachability import EpisodicReachability
+
 #: How a state is coded: ``"frame"`` (a coarse image), ``"phi"`` (SimHash of the module's features) or
 #: ``"position"`` (the env's map cell).
 NOVELTY_CODES: tuple[str, ...] = ("frame", "phi", "position")
+#: Every episodic factor by name: the codes counted by :class:`EpisodicNovelty`, and ``"reachability"``
+#: (:class:`~sb3_ar4e.curiosity.reachability.EpisodicReachability`, a learned place memory).
+EPISODIC_FACTORS: tuple[str, ...] = (*NOVELTY_CODES, "reachability")
 
 
 class EpisodicNovelty:
@@ -78,6 +83,11 @@ class EpisodicNovelty:
         self._projection: np.ndarray | None = None
         self._counts: list[Counter] = []
         self.lifelong_counts: Counter = Counter()
+
+    @property
+    def keeps_run_state(self) -> bool:
+        """Whether a checkpoint must save this factor's state: its lifelong counts, with ``lifelong``."""
+        return self.lifelong
 
     def reset(self) -> None:
         """Forget every env's episode counts (the VecEnv was reset); the lifelong counts stay."""
@@ -160,3 +170,21 @@ class EpisodicNovelty:
     def set_state(self, state: dict[str, Any]) -> None:
         """:param state: a dict from :meth:`get_state`"""
         self.lifelong_counts = Counter(state["lifelong_counts"])
+
+
+def make_episodic_novelty(name: str, lifelong: bool = False) -> EpisodicNovelty | EpisodicReachability:
+    """The episodic factor of this name, with its default settings.
+
+    :param name: one of :data:`EPISODIC_FACTORS`
+    :param lifelong: also divide by the lifelong count of the code (not for ``"reachability"``, whose memory is
+        per episode)
+    """
+    if name == "reachability":
+        if lifelong:
+            raise ValueError(
+                "lifelong counts need a code to count: use 'frame', 'phi' or 'position', not 'reachability'"
+            )
+        return EpisodicReachability()
+    if name not in NOVELTY_CODES:
+        raise ValueError(f"episodic novelty must be one of {EPISODIC_FACTORS}, got {name!r}")
+    return EpisodicNovelty(name, lifelong=lifelong)

@@ -8,6 +8,7 @@ import torch as th
 from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.encoding import Encoding
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
+from sb3_ar4e.curiosity.reachability import EpisodicReachability
 
 
 class IntrinsicRewardStream:
@@ -23,7 +24,7 @@ class IntrinsicRewardStream:
     :param novelty: an episodic factor on the rewards, or None
     """
 
-    def __init__(self, module: CuriosityModule, novelty: EpisodicNovelty | None = None) -> None:
+    def __init__(self, module: CuriosityModule, novelty: EpisodicNovelty | EpisodicReachability | None = None) -> None:
         self.module = module
         self.novelty = novelty
         self._encoded: Encoding | None = None

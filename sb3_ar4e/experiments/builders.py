@@ -11,7 +11,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
 
 from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
-from sb3_ar4e.curiosity.novelty import EpisodicNovelty
+from sb3_ar4e.curiosity.novelty import make_episodic_novelty
 from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.networks import UniverseHeadExtractor
@@ -135,7 +135,7 @@ def make_training_env(config: TrainConfig, venv: VecEnv, module: CuriosityModule
             module,
             intrinsic_only=config.intrinsic_only,
             episodic_novelty=(
-                EpisodicNovelty(config.episodic_novelty, lifelong=True)
+                make_episodic_novelty(config.episodic_novelty, lifelong=True)
                 if config.lifelong_novelty
                 else config.episodic_novelty
             ),

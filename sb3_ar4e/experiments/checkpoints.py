@@ -2,10 +2,11 @@
 positions and RNG states, written to a temporary folder that is renamed into place, with a ``latest`` pointer.
 
 A checkpoint folder holds ``model.zip`` (SB3's ``save``: policy weights and optimizer, step count),
-``curiosity.pt`` (the module's ``save``: weights, Adam state, reward statistics), ``novelty.pt`` (the lifelong
-visit counts of the wrapper's episodic novelty, when it keeps them), ``self_imitation.npz`` (RecurrentA2C's
-self-imitation buffer, in the latest checkpoint only: it is up to a few hundred MB), ``rng.pt`` and
-``state.json``; ``state.json`` is written last, so a folder without it is incomplete and never used.
+``curiosity.pt`` (the module's ``save``: weights, Adam state, reward statistics), ``novelty.pt`` (the state of
+the wrapper's episodic factor, when it keeps one: lifelong visit counts, or the reachability network),
+``self_imitation.npz`` (RecurrentA2C's self-imitation buffer, in the latest checkpoint only: it is up to a few
+hundred MB), ``rng.pt`` and ``state.json``; ``state.json`` is written last, so a folder without it is
+incomplete and never used.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.callback import find_reward_wrapper
 from sb3_ar4e.curiosity import CuriosityModule
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
+from sb3_ar4e.curiosity.reachability import EpisodicReachability
 from sb3_ar4e.experiments.builders import algorithm_class
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
@@ -103,7 +105,7 @@ def save_checkpoint(
             model.save(tmp / MODEL_FILE)
             if module is not None:
                 module.save(tmp / MODULE_FILE)
-            novelty = lifelong_novelty(model.get_env())
+            novelty = novelty_with_state(model.get_env())
             if novelty is not None:
                 th.save(novelty.get_state(), tmp / NOVELTY_FILE)
             fade = success_fade(model.get_env())
@@ -121,14 +123,15 @@ def save_checkpoint(
     return directory
 
 
-def lifelong_novelty(env: VecEnv | None) -> EpisodicNovelty | None:
-    """The episodic novelty of the env's curiosity wrapper when it keeps lifelong counts (part of a run's state).
+def novelty_with_state(env: VecEnv | None) -> EpisodicNovelty | EpisodicReachability | None:
+    """The episodic factor of the env's curiosity wrapper when it keeps state across episodes (lifelong counts,
+    a trained reachability network): part of a run's state.
 
     :param env: a VecEnv chain, or None
     """
     wrapper = _reward_wrapper(env)
     novelty = wrapper.episodic_novelty if wrapper is not None else None
-    return novelty if novelty is not None and novelty.lifelong else None
+    return novelty if novelty is not None and novelty.keeps_run_state else None
 
 
 def success_fade(env: VecEnv | None) -> SuccessFade | None:
@@ -265,10 +268,10 @@ def load_checkpoint(
         if not (directory / MODULE_FILE).is_file():
             raise RunDirError(f"{directory} has no {MODULE_FILE}: it comes from a run without curiosity")
         module.restore(directory / MODULE_FILE)
-    novelty = lifelong_novelty(env)
+    novelty = novelty_with_state(env)
     if novelty is not None:
         if not (directory / NOVELTY_FILE).is_file():
-            raise RunDirError(f"{directory} has no {NOVELTY_FILE}: its run kept no lifelong visit counts")
+            raise RunDirError(f"{directory} has no {NOVELTY_FILE}: its run's episodic factor kept no state")
         novelty.set_state(th.load(directory / NOVELTY_FILE, weights_only=False))
     fade = success_fade(env)
     if fade is not None and (directory / FADE_FILE).is_file():  # a checkpoint from before the fade: it starts anew

@@ -122,7 +122,10 @@ class TrainConfig:
         of s_t+1's coarse code in the episode) (RIDE's episodic count). Measured: it makes the maze agent explore
         (1.39x a random agent's cells at 600k, 1.08x without), but on sparse MyWayHome it keeps the agent in its
         start room after 400k (a corridor's walls share few codes): 0.97-1.12x at 600k, 1.74-1.75x without;
-        ``"position"``: the map cell of ``info["position"]``, an oracle place code (a diagnostic)
+        ``"position"``: the map cell of ``info["position"]``, an oracle place code (a diagnostic);
+        ``"reachability"``: 1 - similarity of s_t+1 to an episodic memory of states, judged by a network that
+        learns from the agent's episodes which frames lie within 5 steps of each other (Episodic Curiosity,
+        Savinov et al. 2019): a learned place code
     :param lifelong_novelty: also divide r_i by sqrt(visits of s_t+1's code over the whole run) (Tang et al.'s
         count bonus); needs ``episodic_novelty``
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
@@ -277,6 +280,8 @@ class TrainConfig:
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
         if self.lifelong_novelty and self.episodic_novelty is None:
             raise ValueError("lifelong_novelty counts the codes of episodic_novelty: set episodic_novelty too")
+        if self.lifelong_novelty and self.episodic_novelty == "reachability":
+            raise ValueError("lifelong_novelty counts codes; episodic_novelty='reachability' has none to count")
         if self.curiosity_in_background is not None and not isinstance(self.curiosity_in_background, bool):
             raise ValueError(
                 f"curiosity_in_background must be true, false or null, got {self.curiosity_in_background!r}"

@@ -77,7 +77,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "normalize_features": (False, True, "reward"),
     "feature_reduction": (None, "sum", "mean"),
     "normalize_reward": (None, "reward", "return", "action", "balanced"),
-    "episodic_novelty": (None, "phi", "frame", "position"),
+    "episodic_novelty": (None, "phi", "frame", "position", "reachability"),
     "vec_env": ("dummy", "threaded"),
 }
 

@@ -51,6 +51,9 @@ def test_inconsistent_options_are_refused():
         TrainConfig(method="icm", losses="L_F1+L_I")
     with pytest.raises(ValueError, match="n_envs"):
         TrainConfig(n_envs=0)
+    with pytest.raises(ValueError, match="'reachability' has none to count"):
+        TrainConfig(episodic_novelty="reachability", lifelong_novelty=True)
+    assert TrainConfig(episodic_novelty="reachability").episodic_novelty == "reachability"
 
 
 def test_names_and_canonical_spellings():

@@ -22,6 +22,7 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 
 from sb3_ar4e import AR4ERewardWrapper, CuriosityModule
 from sb3_ar4e.callback import find_reward_wrapper
+from sb3_ar4e.curiosity import EpisodicNovelty
 from sb3_ar4e.envs import EngineError
 from sb3_ar4e.experiments import (
     RunDirError,
@@ -63,7 +64,8 @@ class CaptureAtStart(BaseCallback):
             self.module_optimizer = copy.deepcopy(module.optimizer.state_dict())
             self.eta = module.eta
             novelty = find_reward_wrapper(self.model.get_env()).episodic_novelty
-            self.lifelong_counts = dict(novelty.lifelong_counts) if novelty is not None else None
+            self.lifelong_counts = dict(novelty.lifelong_counts) if isinstance(novelty, EpisodicNovelty) else None
+            self.novelty_state = copy.deepcopy(novelty.get_state()) if novelty is not None else None
             fade = find_reward_wrapper(self.model.get_env()).success_fade
             self.successes = list(fade.successes) if fade is not None else None
 
@@ -354,6 +356,25 @@ def test_lifelong_counts_are_checkpointed_and_resumed_with_threaded_envs_and_bac
     assert (
         sum(th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["lifelong_counts"].values()) == 120
     )
+
+
+def test_the_reachability_network_is_logged_checkpointed_and_resumed_with_background_training(tmp_path):
+    config = tiny_config(tmp_path, total_timesteps=80, episodic_novelty="reachability", curiosity_in_background=True)
+    run_dir = train(config, progress="none")
+    checkpoint = latest_checkpoint(run_dir)
+    state = th.load(checkpoint / NOVELTY_FILE, weights_only=False)
+    assert state["n_updates"] > 0 and state["frame_shape"] == (1, 42, 42)  # trained on the runs' 30-step episodes
+    resumed = CaptureAtStart()  # 40 steps per env: enough for a 30-step episode's pairs after the resume's reset
+    train(dataclasses.replace(config, total_timesteps=160), run_dir, resume=True, progress="none", callbacks=[resumed])
+    assert resumed.novelty_state["n_updates"] == state["n_updates"]
+    assert_same_tensors(resumed.novelty_state["network"], state["network"])
+    assert th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["n_updates"] > state["n_updates"]
+    (events, *_) = sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
+    accumulator = EventAccumulator(str(events))
+    accumulator.Reload()
+    accuracy = [event.value for event in accumulator.Scalars("reachability/accuracy")]
+    factors = [event.value for event in accumulator.Scalars("reachability/factor_mean")]
+    assert accuracy and all(0 <= value <= 1 for value in accuracy + factors)
 
 
 def test_background_training_logs_each_episodes_intrinsic_return_and_may_be_switched_on_a_resume(tmp_path):

@@ -1,0 +1,308 @@
+"""An episodic factor from reachability: is a state within a few steps of the states of this episode?
+
+After Episodic Curiosity (Savinov et al., ICLR 2019, tested on these MyWayHome settings). A reachability
+network learns from the agent's own episodes whether two frames lie within ``reachable_steps`` of each other.
+Each env keeps an episodic memory of frame embeddings. A state's similarity to the memory is a high percentile
+of the network's output over it, and the state enters the memory when that similarity is below a threshold.
+The factor ``1 - similarity`` pays a place the episode has not been near, in steps. It is a place code learned
+from the env's own dynamics, so it needs no ``info["position"]`` (the oracle ``"position"`` code does).
+
+The network trains itself every ``train_interval`` VecEnv steps, on pairs drawn from each env's recent frames.
+Memory embeddings are re-projected after each update, but not re-embedded: a memory lives one episode.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+from torch import nn
+
+from sb3_ar4e.networks import UniverseHead
+
+
+class ReachabilityNetwork(nn.Module):
+    """The universe head as the embedding, and an MLP comparator on a (memory, state) pair of embeddings
+    that returns the logit of "reachable within k steps".
+
+    The comparator's first layer is split into a memory side and a state side: a memory entry's half is
+    computed once, so comparing a state with a whole memory costs one small matrix product.
+
+    :param in_channels: channels of the frames
+    :param height: frame height
+    :param width: frame width
+    :param hidden: width of the comparator's two hidden layers
+    """
+
+    def __init__(self, in_channels: int, height: int, width: int, hidden: int = 128) -> None:
+        super().__init__()
+        self.embedding = UniverseHead(in_channels, height, width)
+        self.memory_side = nn.Linear(self.embedding.output_dim, hidden)
+        self.state_side = nn.Linear(self.embedding.output_dim, hidden, bias=False)
+        self.head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, hidden // 2), nn.ReLU(), nn.Linear(hidden // 2, 1))
+
+    def logits(self, memory_projection: th.Tensor, state_projection: th.Tensor) -> th.Tensor:
+        """:return: logits of the pairs, the broadcast shape of the two projections without their last axis"""
+        return self.head(memory_projection + state_projection).squeeze(-1)
+
+    def forward(self, first: th.Tensor, second: th.Tensor) -> th.Tensor:
+        """:return: the logit that ``second`` lies within k steps of ``first``, shape (B,)"""
+        return self.logits(self.memory_side(self.embedding(first)), self.state_side(self.embedding(second)))
+
+
+class EpisodicReachability:
+    """Gives each transition the factor ``1 - similarity(s_t+1, memory)``, the memory being embeddings of the
+    episode's states that were novel when met. Same use as :class:`~sb3_ar4e.curiosity.EpisodicNovelty`:
+    :meth:`codes` then :meth:`factor` for each VecEnv step.
+
+    :param memory_capacity: embeddings per env's memory; when full a random entry is replaced (EC: 200)
+    :param percentile: the similarity of a state to the memory is this percentile of its pairs' outputs (EC: 90)
+    :param novelty_threshold: a state enters the memory when its similarity is below this (EC's beta: 0.5)
+    :param reachable_steps: pairs at most this many steps apart are the positives (EC's k: 5)
+    :param unreachable_steps: pairs at least this many steps apart in the same episode are the negatives
+    :param history: frames kept per env to draw training pairs from
+    :param train_interval: VecEnv steps between network updates (20: one A3C rollout)
+    :param batch_size: pairs per update, half positive
+    :param updates: network updates per interval
+    :param learning_rate: Adam's learning rate
+    :param seed: seed of the network's weights and of the pair sampling
+    """
+
+    code = "reachability"
+    #: the network and its optimiser are part of a run's state (a checkpoint saves them)
+    keeps_run_state = True
+
+    def __init__(
+        self,
+        memory_capacity: int = 200,
+        percentile: float = 90.0,
+        novelty_threshold: float = 0.5,
+        reachable_steps: int = 5,
+        unreachable_steps: int = 25,
+        history: int = 300,
+        train_interval: int = 20,
+        batch_size: int = 64,
+        updates: int = 1,
+        learning_rate: float = 3e-4,
+        seed: int = 0,
+    ) -> None:
+        if memory_capacity < 1:
+            raise ValueError(f"memory_capacity must be at least 1, got {memory_capacity}")
+        if not 0.0 <= percentile <= 100.0:
+            raise ValueError(f"percentile must lie in [0, 100], got {percentile}")
+        if not 0.0 < novelty_threshold <= 1.0:
+            raise ValueError(f"novelty_threshold must lie in (0, 1], got {novelty_threshold}")
+        if not 1 <= reachable_steps < unreachable_steps < history:
+            raise ValueError(
+                "expected 1 <= reachable_steps < unreachable_steps < history, got "
+                f"{reachable_steps}, {unreachable_steps}, {history}"
+            )
+        if train_interval < 1 or batch_size < 2 or updates < 0:
+            raise ValueError(
+                f"train_interval >= 1, batch_size >= 2 and updates >= 0 expected, got {train_interval}, "
+                f"{batch_size}, {updates}"
+            )
+        self.memory_capacity, self.percentile, self.novelty_threshold = memory_capacity, percentile, novelty_threshold
+        self.reachable_steps, self.unreachable_steps, self.history = reachable_steps, unreachable_steps, history
+        self.train_interval, self.batch_size, self.updates = train_interval, batch_size, updates
+        self.learning_rate, self.seed = learning_rate, seed
+        self.network: ReachabilityNetwork | None = None
+        self.optimizer: th.optim.Adam | None = None
+        self.n_updates = 0
+        self._rng = np.random.default_rng(seed)
+        self._steps = 0
+        self._statistics: dict[str, list[float]] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every env's memory and recent frames (the VecEnv was reset); the network stays."""
+        self._frames: np.ndarray | None = None  # (n_envs, history, C, H, W) uint8, a ring per env
+        self._episode: np.ndarray | None = None  # (n_envs, history) episode number of each slot, -1 empty
+        self._written = np.zeros(0, dtype=np.int64)  # frames written per env so far
+        self._episode_number = np.zeros(0, dtype=np.int64)
+        self._memory: th.Tensor | None = None  # (n_envs, capacity, d) embeddings
+        self._projection: th.Tensor | None = None  # their memory-side projections
+        self._memory_size = np.zeros(0, dtype=np.int64)
+
+    def _build(self, frame_shape: tuple[int, ...]) -> None:
+        channels, height, width = frame_shape
+        # built outside the reward stream's inference mode, whose tensors autograd cannot train
+        with th.inference_mode(False), th.random.fork_rng():
+            th.manual_seed(self.seed)
+            self.network = ReachabilityNetwork(channels, height, width)
+        self.optimizer = th.optim.Adam(self.network.parameters(), lr=self.learning_rate)
+        self.frame_shape = tuple(frame_shape)
+
+    def codes(
+        self,
+        features: np.ndarray | None,
+        frames: np.ndarray,
+        channels_first: bool = True,
+        positions: np.ndarray | None = None,
+    ) -> th.Tensor:
+        """Record the frames for training and embed them.
+
+        :param features: unused (the network embeds the frames itself)
+        :param frames: s_t+1 of every env, (B, C, H, W) or (B, H, W, C), uint8 0-255
+        :param channels_first: the frames' layout
+        :param positions: unused
+        :return: the embeddings, shape (B, d)
+        """
+        frames = np.asarray(frames)
+        if frames.ndim != 4:
+            raise ValueError(
+                f"reachability embeds image batches (B, C, H, W) or (B, H, W, C), got shape {frames.shape}"
+            )
+        if not channels_first:
+            frames = frames.transpose(0, 3, 1, 2)
+        if self.network is None:
+            self._build(frames.shape[1:])
+        elif frames.shape[1:] != self.frame_shape:
+            raise ValueError(f"reachability was built for frames {self.frame_shape}, got {frames.shape[1:]}")
+        self._record(frames)
+        with th.no_grad():
+            return self.network.embedding(_to_float(frames))
+
+    def factor(self, codes: th.Tensor, done_rows: np.ndarray) -> np.ndarray:
+        """Compare each env's s_t+1 with its memory, store it if novel, and return ``1 - similarity``; envs in
+        ``done_rows`` then start a new episode with an empty memory. Every ``train_interval`` calls the network
+        trains on pairs from the recent frames.
+
+        :param codes: :meth:`codes` of each env's s_t+1
+        :param done_rows: indices of the envs whose episode ended with this step
+        :return: float64 factors in [0, 1], shape (n_envs,)
+        """
+        assert self.network is not None, "call codes() first"
+        n_envs = len(codes)
+        with th.no_grad():
+            if self._memory is None or len(self._memory) != n_envs:
+                self._memory = th.zeros(n_envs, self.memory_capacity, codes.shape[1])
+                self._projection = th.zeros(n_envs, self.memory_capacity, self.network.memory_side.out_features)
+                self._memory_size = np.zeros(n_envs, dtype=np.int64)
+            logits = self.network.logits(self._projection, self.network.state_side(codes)[:, None, :])
+            similarity = th.sigmoid(logits).double().numpy()
+        factors = np.empty(n_envs, dtype=np.float64)
+        for i in range(n_envs):
+            size = self._memory_size[i]
+            level = float(np.percentile(similarity[i, :size], self.percentile)) if size else 0.0
+            factors[i] = 1.0 - level
+            if level < self.novelty_threshold:
+                slot = size if size < self.memory_capacity else int(self._rng.integers(self.memory_capacity))
+                self._store(i, slot, codes[i])
+                self._memory_size[i] = max(size, slot + 1)
+        done_rows = np.asarray(done_rows, dtype=np.int64)
+        self._memory_size[done_rows] = 0
+        self._episode_number[done_rows] += 1  # frames recorded from now on belong to the envs' next episodes
+        self._add_statistic("factor_mean", float(factors.mean()))
+        self._add_statistic("memory_size", float(self._memory_size.mean()))
+        self._steps += 1
+        if self._steps % self.train_interval == 0 and self.updates:
+            self._train()
+        return factors
+
+    def _store(self, env: int, slot: int, embedding: th.Tensor) -> None:
+        with th.no_grad():
+            self._memory[env, slot] = embedding
+            self._projection[env, slot] = self.network.memory_side(embedding)
+
+    def _record(self, frames: np.ndarray) -> None:
+        """Append each env's frame to its ring of recent frames (:meth:`factor` numbers the episodes, so that no
+        training pair crosses an episode's end)."""
+        n_envs = len(frames)
+        if self._frames is None or len(self._frames) != n_envs:
+            self._frames = np.zeros((n_envs, self.history, *frames.shape[1:]), dtype=np.uint8)
+            self._episode = np.full((n_envs, self.history), -1, dtype=np.int64)
+            self._written = np.zeros(n_envs, dtype=np.int64)
+            self._episode_number = np.zeros(n_envs, dtype=np.int64)
+        slots = self._written % self.history
+        rows = np.arange(n_envs)
+        self._frames[rows, slots] = frames
+        self._episode[rows, slots] = self._episode_number
+        self._written += 1
+
+    def sample_pairs(self, count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """Pairs of recent frames from one env and episode: half at most ``reachable_steps`` apart (label 1),
+        half at least ``unreachable_steps`` apart (label 0), in a random order within each pair.
+
+        :param count: pairs wanted
+        :return: (first frames, second frames, labels), or None while no env has a long enough episode
+        """
+        if self._frames is None:
+            return None
+        n_envs = len(self._frames)
+        firsts, seconds, labels = [], [], []
+        for label, low, high in ((1, 1, self.reachable_steps), (0, self.unreachable_steps, self.history - 1)):
+            # draw more candidates than needed, keep those inside one episode's recorded frames
+            envs = self._rng.integers(n_envs, size=8 * count)
+            gaps = self._rng.integers(low, high + 1, size=8 * count)
+            newest = self._written[envs] - 1
+            ends = newest - self._rng.integers(0, self.history, size=8 * count)
+            starts = ends - gaps
+            valid = (starts >= np.maximum(0, newest - self.history + 1)) & (ends <= newest)
+            envs, starts, ends = envs[valid], starts[valid], ends[valid]
+            same = self._episode[envs, starts % self.history] == self._episode[envs, ends % self.history]
+            envs, starts, ends = envs[same][: count // 2], starts[same][: count // 2], ends[same][: count // 2]
+            if len(envs) == 0:
+                return None
+            flip = self._rng.random(len(envs)) < 0.5
+            first, second = np.where(flip, ends, starts), np.where(flip, starts, ends)
+            firsts.append(self._frames[envs, first % self.history])
+            seconds.append(self._frames[envs, second % self.history])
+            labels.append(np.full(len(envs), float(label), dtype=np.float32))
+        return np.concatenate(firsts), np.concatenate(seconds), np.concatenate(labels)
+
+    def _train(self) -> None:
+        with th.inference_mode(False), th.enable_grad():  # the reward stream runs in inference mode
+            for _ in range(self.updates):
+                pairs = self.sample_pairs(self.batch_size)
+                if pairs is None:
+                    return
+                first, second, labels = pairs
+                logits = self.network(_to_float(first), _to_float(second))
+                target = th.as_tensor(labels)
+                loss = F.binary_cross_entropy_with_logits(logits, target)
+                self.optimizer.zero_grad()
+                loss.backward()
+                self.optimizer.step()
+                self.n_updates += 1
+                accuracy = ((logits.detach() > 0).float() == target).float().mean()
+                self._add_statistic("loss", float(loss.detach()))
+                self._add_statistic("accuracy", float(accuracy))
+        with th.no_grad():  # the memory's halves of the comparator, with the new weights
+            self._projection = self.network.memory_side(self._memory)
+
+    def _add_statistic(self, name: str, value: float) -> None:
+        self._statistics.setdefault(name, []).append(value)
+
+    def pop_statistics(self) -> dict[str, float]:
+        """Means since the last call: the network's ``loss`` and pair ``accuracy``, the ``factor_mean`` and the
+        envs' mean ``memory_size`` (keys missing until they have a value)."""
+        statistics = {name: float(np.mean(values)) for name, values in self._statistics.items()}
+        self._statistics = {}
+        return statistics
+
+    def get_state(self) -> dict[str, Any]:
+        """:return: the network's weights, Adam's state and the update count (memories belong to episodes)"""
+        if self.network is None:
+            return {}
+        return {
+            "frame_shape": self.frame_shape,
+            "network": self.network.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "n_updates": self.n_updates,
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """:param state: a dict from :meth:`get_state`"""
+        if not state:
+            return
+        self._build(tuple(state["frame_shape"]))
+        self.network.load_state_dict(state["network"])
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.n_updates = int(state["n_updates"])
+
+
+def _to_float(frames: np.ndarray) -> th.Tensor:
+    return th.as_tensor(frames, dtype=th.float32) / 255.0

@@ -1,0 +1,114 @@
+"""EpisodicReachability: a learned place memory per episode, 1 - similarity of s_t+1 to it."""
+
+import numpy as np
+import pytest
+import torch as th
+
+from sb3_ar4e.curiosity.novelty import make_episodic_novelty
+from sb3_ar4e.curiosity.reachability import EpisodicReachability
+
+NONE = np.array([], dtype=int)
+
+
+def corridor_frame(x: int) -> np.ndarray:
+    """A 12x12 frame of a corridor walked one cell per step: a 2x2 blob at place x (0-99)."""
+    frame = np.zeros((1, 12, 12), np.uint8)
+    row, column = 1 + x // 10, 1 + x % 10
+    frame[0, row : row + 2, column : column + 2] = 255
+    return frame
+
+
+def step(novelty: EpisodicReachability, frames: np.ndarray, done_rows: np.ndarray = NONE) -> np.ndarray:
+    return novelty.factor(novelty.codes(None, frames), done_rows)
+
+
+def test_training_pairs_stay_inside_one_episode_at_the_asked_gaps():
+    novelty = EpisodicReachability(reachable_steps=3, unreachable_steps=10, history=50, updates=0)
+    for t in range(130):  # env 0's episodes end every 40 steps, env 1's every 25
+        frames = np.zeros((2, 1, 4, 4), np.uint8)
+        frames[0, 0, 0, :2] = (t % 40, t // 40)  # (step in the episode, episode)
+        frames[1, 0, 0, :2] = (t % 25, t // 25)
+        step(novelty, frames, np.array([i for i, n in enumerate((40, 25)) if t % n == n - 1]))
+    first, second, labels = novelty.sample_pairs(400)
+    assert set(labels) == {0.0, 1.0} and abs(labels.mean() - 0.5) < 0.05
+    assert np.array_equal(first[:, 0, 0, 1], second[:, 0, 0, 1])  # the same episode
+    gaps = np.abs(first[:, 0, 0, 0].astype(int) - second[:, 0, 0, 0].astype(int))
+    assert gaps[labels == 1].min() >= 1 and gaps[labels == 1].max() <= 3
+    assert gaps[labels == 0].min() >= 10
+    assert novelty.sample_pairs(400) is not None and novelty.n_updates == 0  # updates=0 never trains
+
+
+def test_memory_starts_empty_fills_to_its_capacity_and_empties_at_an_episode_end():
+    novelty = EpisodicReachability(memory_capacity=3, novelty_threshold=1.0, updates=0)  # every state is novel
+    frames = np.stack([corridor_frame(0), corridor_frame(50)])
+    assert step(novelty, frames).tolist() == [1.0, 1.0]  # an empty memory: nothing is near
+    sizes, factors = [], []
+    for t in range(5):
+        factors.append(step(novelty, frames, np.array([1]) if t == 3 else NONE))
+        sizes.append(novelty.pop_statistics()["memory_size"])
+    assert sizes == [1.5, 3.0, 3.0, 1.5, 2.0]  # both envs grow to 3; env 1's episode ends at t=3
+    factors = np.array(factors)
+    assert factors[4, 1] == 1.0  # env 1's new episode starts with an empty memory
+    assert np.all((factors[:, 0] > 0) & (factors[:, 0] < 1))  # an untrained network is unsure of every pair
+
+
+def grey_frame(x: int) -> np.ndarray:
+    """A 4x4 frame of place x (0-49) on a corridor walked one place per step: brightness 5x."""
+    return np.full((1, 4, 4), 5 * x, np.uint8)
+
+
+def test_a_trained_network_tells_near_from_far_and_pays_a_new_place_more_than_a_revisit():
+    novelty = EpisodicReachability(
+        train_interval=1, batch_size=32, learning_rate=3e-3, history=50, unreachable_steps=15, seed=0
+    )
+    for _ in range(4):  # 4 episodes of two envs walking the corridor, half a corridor apart
+        for x in range(50):
+            step(novelty, np.stack([grey_frame(x), grey_frame((x + 25) % 50)]), np.array([0, 1]) if x == 49 else NONE)
+        statistics = novelty.pop_statistics()
+    assert statistics["accuracy"] > 0.85 and 150 < novelty.n_updates < 200  # no negative pair before step 16
+    with th.no_grad():
+        near, far = th.sigmoid(novelty.network(_images(20, 20), _images(22, 45))).tolist()
+    assert near > 0.5 > far
+    novelty.reset()
+    for x in range(20):
+        step(novelty, grey_frame(x)[None])
+    revisit, new = step(novelty, grey_frame(3)[None]), step(novelty, grey_frame(45)[None])
+    assert new[0] > 0.5 > revisit[0]
+
+
+def _images(*places: int) -> th.Tensor:
+    return th.as_tensor(np.stack([grey_frame(x) for x in places]), dtype=th.float32) / 255.0
+
+
+def test_a_state_round_trip_restores_the_network_and_its_optimizer():
+    novelty = EpisodicReachability(train_interval=1, history=40, unreachable_steps=10)
+    for x in range(30):
+        step(novelty, grey_frame(x)[None])
+    assert novelty.n_updates > 0
+    copy = EpisodicReachability()
+    copy.set_state(novelty.get_state())
+    assert copy.n_updates == novelty.n_updates
+    with th.no_grad():
+        np.testing.assert_array_equal(novelty.network(_images(1), _images(9)), copy.network(_images(1), _images(9)))
+    assert copy.optimizer.state_dict()["state"].keys() == novelty.optimizer.state_dict()["state"].keys()
+    assert EpisodicReachability().get_state() == {}  # nothing built yet, nothing to keep
+
+
+def test_bad_settings_and_frames_are_refused_with_what_was_expected():
+    with pytest.raises(ValueError, match="reachable_steps < unreachable_steps < history"):
+        EpisodicReachability(reachable_steps=5, unreachable_steps=5)
+    with pytest.raises(ValueError, match="percentile"):
+        EpisodicReachability(percentile=101)
+    with pytest.raises(ValueError, match="memory_capacity"):
+        EpisodicReachability(memory_capacity=0)
+    novelty = EpisodicReachability()
+    with pytest.raises(ValueError, match=r"image batches \(B, C, H, W\)"):
+        novelty.codes(None, np.zeros((2, 12, 12), np.uint8))
+    novelty.codes(None, np.zeros((2, 1, 12, 12), np.uint8))
+    with pytest.raises(ValueError, match=r"built for frames \(1, 12, 12\)"):
+        novelty.codes(None, np.zeros((2, 1, 10, 10), np.uint8))
+    with pytest.raises(ValueError, match="no code to count|need a code"):
+        make_episodic_novelty("reachability", lifelong=True)
+    assert isinstance(make_episodic_novelty("reachability"), EpisodicReachability)
+    with pytest.raises(ValueError, match="'reachability'"):
+        make_episodic_novelty("places")
