@@ -9,6 +9,7 @@ from the env's own dynamics, so it needs no ``info["position"]`` (the oracle ``"
 
 The network trains itself every ``train_interval`` VecEnv steps, on pairs drawn from each env's recent frames.
 Memory embeddings are re-projected after each update, but not re-embedded: a memory lives one episode.
+The default values follow our reading of the EC paper; they were not checked against its code.
 """
 
 from __future__ import annotations
@@ -57,10 +58,10 @@ class EpisodicReachability:
     episode's states that were novel when met. Same use as :class:`~sb3_ar4e.curiosity.EpisodicNovelty`:
     :meth:`codes` then :meth:`factor` for each VecEnv step.
 
-    :param memory_capacity: embeddings per env's memory; when full a random entry is replaced (EC: 200)
-    :param percentile: the similarity of a state to the memory is this percentile of its pairs' outputs (EC: 90)
-    :param novelty_threshold: a state enters the memory when its similarity is below this (EC's beta: 0.5)
-    :param reachable_steps: pairs at most this many steps apart are the positives (EC's k: 5)
+    :param memory_capacity: embeddings per env's memory; when full a random entry is replaced (200, after EC)
+    :param percentile: the similarity of a state to the memory is this percentile of its pairs' outputs (90, after EC)
+    :param novelty_threshold: a state enters the memory when its similarity is below this (0.5, after EC's beta)
+    :param reachable_steps: pairs at most this many steps apart are the positives (5, after EC's k)
     :param unreachable_steps: pairs at least this many steps apart in the same episode are the negatives
     :param history: frames kept per env to draw training pairs from
     :param train_interval: VecEnv steps between network updates (20: one A3C rollout)
