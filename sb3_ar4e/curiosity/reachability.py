@@ -184,6 +184,7 @@ class EpisodicReachability:
                 self._memory_size = np.zeros(n_envs, dtype=np.int64)
             logits = self.network.logits(self._projection, self.network.state_side(codes)[:, None, :])
             similarity = th.sigmoid(logits).double().numpy()
+            memory_projections = self.network.memory_side(codes)  # one batch, for the envs whose state is stored
         factors = np.empty(n_envs, dtype=np.float64)
         for i in range(n_envs):
             size = self._memory_size[i]
@@ -191,7 +192,7 @@ class EpisodicReachability:
             factors[i] = 1.0 - level
             if level < self.novelty_threshold:
                 slot = size if size < self.memory_capacity else int(self._rng.integers(self.memory_capacity))
-                self._store(i, slot, codes[i])
+                self._memory[i, slot], self._projection[i, slot] = codes[i], memory_projections[i]
                 self._memory_size[i] = max(size, slot + 1)
         done_rows = np.asarray(done_rows, dtype=np.int64)
         self._memory_size[done_rows] = 0
@@ -202,11 +203,6 @@ class EpisodicReachability:
         if self._steps % self.train_interval == 0 and self.updates:
             self._train()
         return factors
-
-    def _store(self, env: int, slot: int, embedding: th.Tensor) -> None:
-        with th.no_grad():
-            self._memory[env, slot] = embedding
-            self._projection[env, slot] = self.network.memory_side(embedding)
 
     def _record(self, frames: np.ndarray) -> None:
         """Append each env's frame to its ring of recent frames (:meth:`factor` numbers the episodes, so that no
@@ -259,7 +255,7 @@ class EpisodicReachability:
             for _ in range(self.updates):
                 pairs = self.sample_pairs(self.batch_size)
                 if pairs is None:
-                    return
+                    break
                 first, second, labels = pairs
                 logits = self.network(_to_float(first), _to_float(second))
                 target = th.as_tensor(labels)
