@@ -65,6 +65,9 @@ class AR4ERewardWrapper(VecEnvWrapper):
         ``info["position"]``, an oracle place code), an :class:`EpisodicNovelty`; or by 1 - similarity to the
         episode's memory of places, ``"reachability"`` or an :class:`EpisodicReachability`; or None (default, the
         paper's reward)
+    :param novelty_after_normalization: multiply the module's *normalised* reward by the episodic factor, so
+        that its ``"action"`` normalisation, whose running means would otherwise take in the factor, cannot
+        divide a repeated action's low factor back out; False (default) multiplies the error, before it
     :param total_reward_clip: clip r_e + r_i to [-c, c], as the ICM reference clips its total reward to
         [-1, 1]; None (default) does not clip
     :param success_fade: multiply r_i by ``max(0, 1 - s / success_fade)``, ``s`` the success share of the
@@ -82,6 +85,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         record_transitions: bool = True,
         max_recorded_steps: int = 10_000,
         episodic_novelty: str | EpisodicNovelty | EpisodicReachability | None = None,
+        novelty_after_normalization: bool = False,
         total_reward_clip: float | None = None,
         success_fade: float | SuccessFade | None = None,
     ) -> None:
@@ -119,7 +123,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         if isinstance(episodic_novelty, str):
             episodic_novelty = make_episodic_novelty(episodic_novelty)
         self.episodic_novelty = episodic_novelty
-        self.reward_stream = IntrinsicRewardStream(module, episodic_novelty)
+        self.reward_stream = IntrinsicRewardStream(module, episodic_novelty, novelty_after_normalization)
         self.total_reward_clip = total_reward_clip
         if success_fade is not None and not isinstance(success_fade, SuccessFade):
             success_fade = SuccessFade(success_fade)

@@ -295,6 +295,7 @@ class CuriosityModule(nn.Module, ABC):
         factor: np.ndarray | None = None,
         dones: np.ndarray | None = None,
         actions: np.ndarray | th.Tensor | None = None,
+        factor_after_normalization: bool = False,
     ) -> np.ndarray:
         """Rewards from prediction errors: ``eta * error`` (eq. 6), times an episodic factor if given; with
         ``normalize_reward`` the error is first divided by its running std (or its action's running mean), so
@@ -306,15 +307,21 @@ class CuriosityModule(nn.Module, ABC):
         :param dones: for one VecEnv step, which envs' episodes ended (``"return"`` normalisation tracks each
             env's return); None for any other batch, which ``"return"`` scales without updating its statistics
         :param actions: a_t of the transitions (``"action"`` normalisation divides by each action's mean)
+        :param factor_after_normalization: apply ``factor`` to the normalised reward, so the normalisation's
+            statistics see the errors alone; False (default) applies it to the error, and an ``"action"``
+            normalisation then divides out the factor's mean level per action: an agent that only turns in place
+            is paid as much per turn as one whose turns find new places
         :return: float32 rewards, shape (B,)
         """
         reward = error.double().cpu().numpy()
         if isinstance(actions, th.Tensor):
             actions = actions.cpu().numpy()
-        if factor is not None:
+        if factor is not None and not factor_after_normalization:
             reward = reward * factor
         if self.reward_normalizer is not None:
             reward = self.reward_normalizer(reward, dones, actions)
+        if factor is not None and factor_after_normalization:
+            reward = reward * factor
         reward = self.eta * reward
         if self.reward_clip is not None:
             reward = np.clip(reward, 0.0, self.reward_clip)

@@ -22,11 +22,19 @@ class IntrinsicRewardStream:
 
     :param module: the curiosity module: its reward normalisation and eta turn errors into rewards
     :param novelty: an episodic factor on the rewards, or None
+    :param novelty_after_normalization: apply the factor after the module's reward normalisation rather than
+        before it (see :meth:`CuriosityModule.reward_from_error`)
     """
 
-    def __init__(self, module: CuriosityModule, novelty: EpisodicNovelty | EpisodicReachability | None = None) -> None:
+    def __init__(
+        self,
+        module: CuriosityModule,
+        novelty: EpisodicNovelty | EpisodicReachability | None = None,
+        novelty_after_normalization: bool = False,
+    ) -> None:
         self.module = module
         self.novelty = novelty
+        self.novelty_after_normalization = novelty_after_normalization
         self._encoded: Encoding | None = None
         self._version = -1
 
@@ -77,4 +85,4 @@ class IntrinsicRewardStream:
         self._encoded, self._version = next_encoded, module.weights_version
         dones = np.zeros(len(error), dtype=bool)
         dones[done_rows] = True
-        return self.module.reward_from_error(error, factor, dones, actions)
+        return self.module.reward_from_error(error, factor, dones, actions, self.novelty_after_normalization)

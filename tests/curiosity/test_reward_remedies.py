@@ -128,3 +128,27 @@ def test_centred_rewards_average_zero_and_rank_the_transitions_as_before(module_
     centred.save(tmp_path / "module.pt")
     loaded = CuriosityModule.load(tmp_path / "module.pt")
     assert loaded.center_reward and loaded.reward_center.get_state() == centred.reward_center.get_state()
+
+
+def test_a_factor_after_action_normalization_keeps_its_contrast_between_actions():
+    """An agent that turns where it has been (factor 0.1) and moves forward into new places (factor 1): applied to
+    the error, ``"action"`` normalisation divides each action's factor back out and both are paid eta on average;
+    applied to the normalised reward, a turn in place is paid a tenth of a forward move."""
+    before = AR4EModule(OBS, ACTIONS, eta=0.01, normalize_reward="action")
+    after = AR4EModule(OBS, ACTIONS, eta=0.01, normalize_reward="action")
+    rng = np.random.default_rng(0)
+    paid = {False: [], True: []}
+    actions = np.array([0, 1, 2, 3] * 2)  # 0 moves forward; 1-3 turn or wait in place
+    factor = np.where(actions == 0, 1.0, 0.1)
+    for _ in range(300):
+        error = th.as_tensor(rng.exponential(1.0 + actions), dtype=th.float32)  # a turn's error is larger
+        for module, last in ((before, False), (after, True)):
+            reward = module.reward_from_error(error, factor, np.zeros(8, dtype=bool), actions, last)
+            paid[last].append(reward)
+    for last, rewards in paid.items():
+        rewards = np.stack(rewards[100:])
+        forward, in_place = rewards[:, actions == 0].mean(), rewards[:, actions != 0].mean()
+        if last:
+            assert forward == pytest.approx(0.01, rel=0.15) and in_place == pytest.approx(0.001, rel=0.15)
+        else:
+            assert forward == pytest.approx(0.01, rel=0.15) and in_place == pytest.approx(0.01, rel=0.15)
