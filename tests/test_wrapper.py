@@ -1,5 +1,7 @@
 """AR4ERewardWrapper: rewards, terminal observations across episode ends, infos, modes, wrapper chains."""
 
+import copy
+
 import numpy as np
 import pytest
 from gymnasium import spaces
@@ -211,6 +213,26 @@ def test_episodic_novelty_divides_a_revisited_states_reward_by_the_root_of_its_v
         assert counted_infos[0]["intrinsic_reward"] == pytest.approx(
             plain_infos[0]["intrinsic_reward"] / np.sqrt(visits), rel=1e-5
         )
+
+
+@pytest.mark.parametrize("after", [False, True])
+def test_a_factor_after_the_normalization_leaves_the_normalizer_the_plain_errors(make_venv, after):
+    plain_module = AR4EModule(
+        spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3, normalize_reward="action"
+    )
+    counted_module = copy.deepcopy(plain_module)
+    plain = AR4ERewardWrapper(make_venv(), plain_module)
+    counted = AR4ERewardWrapper(
+        make_venv(), counted_module, episodic_novelty="frame", novelty_after_normalization=after
+    )
+    plain_steps, counted_steps = run(plain, 2), run(counted, 2)
+    # the second step revisits the first step's frame code (see the test above): its factor is 1 / sqrt(2)
+    (*_, plain_infos), (*_, counted_infos) = plain_steps[1], counted_steps[1]
+    expected = plain_infos[0]["intrinsic_reward"] / np.sqrt(2)
+    if after:  # the action means saw the same errors as the plain wrapper's, so only the factor differs
+        assert counted_infos[0]["intrinsic_reward"] == pytest.approx(expected, rel=1e-5)
+    else:  # the action means took in the factor and divided part of it back out
+        assert counted_infos[0]["intrinsic_reward"] > expected * 1.01
 
 
 class WalkingEnv(ScriptedImageEnv):
