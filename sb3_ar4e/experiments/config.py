@@ -61,11 +61,14 @@ class ConfigMismatchError(ValueError):
 
 
 def _check_numbers(config: Any) -> None:
-    """Refuse a non-number in a numeric field (e.g. ``--set learning_rate=abc``) before SB3 gets it."""
+    """Refuse a non-number in a numeric field (e.g. ``--set learning_rate=abc``) and a non-boolean in a boolean
+    one (``--set center_reward=yes``) before SB3 gets it."""
     for item in dataclasses.fields(config):
         value, kinds = getattr(config, item.name), str(item.type).replace(" ", "").split("|")
         if value is None and "None" in kinds:
             continue
+        if kinds == ["bool"] and not isinstance(value, bool):
+            raise ValueError(f"{item.name} must be true or false, got {value!r}")
         numeric = (int,) if kinds[0] == "int" else (int, float) if kinds[0] == "float" else None
         if numeric and (isinstance(value, bool) or not isinstance(value, numeric)):
             raise ValueError(f"{item.name} must be {'an int' if kinds[0] == 'int' else 'a number'}, got {value!r}")
@@ -126,6 +129,10 @@ class TrainConfig:
         ``"reachability"``: 1 - similarity of s_t+1 to an episodic memory of states, judged by a network that
         learns from the agent's episodes which frames lie within 5 steps of each other (Episodic Curiosity,
         Savinov et al. 2019): a learned place code
+    :param novelty_after_normalization: apply the episodic factor to the normalised r_i (default False: to the
+        module's error, before ``normalize_reward``). With ``"action"`` normalisation applied after it, each action's
+        running mean takes in that action's usual factor and divides it back out, so a turn in a place already seen
+        is paid about as much as a turn that finds a new one
     :param lifelong_novelty: also divide r_i by sqrt(visits of s_t+1's code over the whole run) (Tang et al.'s
         count bonus); needs ``episodic_novelty``
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
@@ -212,6 +219,7 @@ class TrainConfig:
     normalize_reward: str | None = "action"
     center_reward: bool = False
     episodic_novelty: str | None = "frame"
+    novelty_after_normalization: bool = False
     lifelong_novelty: bool = False
     total_reward_clip: float | None = None
     success_fade: float | None = None

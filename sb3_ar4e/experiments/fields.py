@@ -63,6 +63,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "normalize_reward",
         "center_reward",
         "episodic_novelty",
+        "novelty_after_normalization",
         "total_reward_clip",
         "success_fade",
         "share_features",

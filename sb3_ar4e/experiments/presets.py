@@ -31,6 +31,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "extrinsic_gamma": None,
     "sil_timeout_bootstrap": True,
     "sil_replay": "beating",
+    "novelty_after_normalization": False,
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its

@@ -161,6 +161,8 @@ def test_a_non_number_in_a_numeric_field_is_named():
         TrainConfig(learning_rate="abc")
     with pytest.raises(ValueError, match="n_envs must be an int"):
         TrainConfig(n_envs=2.5)
+    with pytest.raises(ValueError, match="novelty_after_normalization must be true or false, got 'yes'"):
+        TrainConfig(novelty_after_normalization="yes")
 
 
 def test_a_run_without_curiosity_saved_with_the_papers_values_still_reads_back(tmp_path):

@@ -66,6 +66,9 @@ class CaptureAtStart(BaseCallback):
             novelty = find_reward_wrapper(self.model.get_env()).episodic_novelty
             self.lifelong_counts = dict(novelty.lifelong_counts) if isinstance(novelty, EpisodicNovelty) else None
             self.novelty_state = copy.deepcopy(novelty.get_state()) if novelty is not None else None
+            self.novelty_after_normalization = find_reward_wrapper(
+                self.model.get_env()
+            ).reward_stream.novelty_after_normalization
             fade = find_reward_wrapper(self.model.get_env()).success_fade
             self.successes = list(fade.successes) if fade is not None else None
 
@@ -359,7 +362,13 @@ def test_lifelong_counts_are_checkpointed_and_resumed_with_threaded_envs_and_bac
 
 
 def test_the_reachability_network_is_logged_checkpointed_and_resumed_with_background_training(tmp_path):
-    config = tiny_config(tmp_path, total_timesteps=80, episodic_novelty="reachability", curiosity_in_background=True)
+    config = tiny_config(
+        tmp_path,
+        total_timesteps=80,
+        episodic_novelty="reachability",
+        novelty_after_normalization=True,
+        curiosity_in_background=True,
+    )
     run_dir = train(config, progress="none")
     checkpoint = latest_checkpoint(run_dir)
     state = th.load(checkpoint / NOVELTY_FILE, weights_only=False)
@@ -367,6 +376,7 @@ def test_the_reachability_network_is_logged_checkpointed_and_resumed_with_backgr
     resumed = CaptureAtStart()  # 40 steps per env: enough for a 30-step episode's pairs after the resume's reset
     train(dataclasses.replace(config, total_timesteps=160), run_dir, resume=True, progress="none", callbacks=[resumed])
     assert resumed.novelty_state["n_updates"] == state["n_updates"]
+    assert resumed.novelty_after_normalization  # the config's field reached the wrapper's reward stream
     assert_same_tensors(resumed.novelty_state["network"], state["network"])
     assert th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["n_updates"] > state["n_updates"]
     (events, *_) = sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
