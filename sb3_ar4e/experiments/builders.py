@@ -139,10 +139,10 @@ def make_training_env(config: TrainConfig, venv: VecEnv, module: CuriosityModule
                 if config.lifelong_novelty
                 else config.episodic_novelty
             ),
-            novelty_after_normalization=config.novelty_after_normalization,
             total_reward_clip=config.total_reward_clip,
             success_fade=config.success_fade,
-            **config.wrapper_kwargs,
+            # runs from before the field passed it in wrapper_kwargs, which then decide
+            **{"novelty_after_normalization": config.novelty_after_normalization, **config.wrapper_kwargs},
         )
     return VecTimeoutAsTerminal(env) if config.timeout_as_terminal else env
 
