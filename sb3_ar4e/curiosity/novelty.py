@@ -25,6 +25,7 @@ gets a curious agent further; it needs an env that reports where the agent is (M
 
 from __future__ import annotations
 
+import inspect
 from collections import Counter
 from typing import Any
 
@@ -172,19 +173,31 @@ class EpisodicNovelty:
         self.lifelong_counts = Counter(state["lifelong_counts"])
 
 
-def make_episodic_novelty(name: str, lifelong: bool = False) -> EpisodicNovelty | EpisodicReachability:
-    """The episodic factor of this name, with its default settings.
+def make_episodic_novelty(name: str, lifelong: bool = False, **kwargs: Any) -> EpisodicNovelty | EpisodicReachability:
+    """The episodic factor of this name.
 
     :param name: one of :data:`EPISODIC_FACTORS`
     :param lifelong: also divide by the lifelong count of the code (not for ``"reachability"``, whose memory is
         per episode)
+    :param kwargs: further settings of its class (:class:`EpisodicReachability` for ``"reachability"``, else
+        :class:`EpisodicNovelty`), e.g. ``updates=4``
+    :raises ValueError: naming the valid factors, or the settings the class takes
     """
     if name == "reachability":
         if lifelong:
             raise ValueError(
                 "lifelong counts need a code to count: use 'frame', 'phi' or 'position', not 'reachability'"
             )
-        return EpisodicReachability()
+        return EpisodicReachability(**_settings_of(EpisodicReachability, kwargs))
     if name not in NOVELTY_CODES:
         raise ValueError(f"episodic novelty must be one of {EPISODIC_FACTORS}, got {name!r}")
-    return EpisodicNovelty(name, lifelong=lifelong)
+    return EpisodicNovelty(name, lifelong=lifelong, **_settings_of(EpisodicNovelty, kwargs, ("code", "lifelong")))
+
+
+def _settings_of(factor_class: type, kwargs: dict[str, Any], taken: tuple[str, ...] = ()) -> dict[str, Any]:
+    """``kwargs``, refused with the valid names if one is not a setting of ``factor_class``."""
+    valid = [name for name in inspect.signature(factor_class).parameters if name not in taken]
+    unknown = sorted(set(kwargs) - set(valid))
+    if unknown:
+        raise ValueError(f"{factor_class.__name__} has no setting {', '.join(unknown)}; valid: {', '.join(valid)}")
+    return kwargs

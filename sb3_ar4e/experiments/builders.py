@@ -135,9 +135,9 @@ def make_training_env(config: TrainConfig, venv: VecEnv, module: CuriosityModule
             module,
             intrinsic_only=config.intrinsic_only,
             episodic_novelty=(
-                make_episodic_novelty(config.episodic_novelty, lifelong=True)
-                if config.lifelong_novelty
-                else config.episodic_novelty
+                make_episodic_novelty(config.episodic_novelty, config.lifelong_novelty, **config.novelty_kwargs)
+                if config.episodic_novelty is not None
+                else None
             ),
             total_reward_clip=config.total_reward_clip,
             success_fade=config.success_fade,

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sb3_ar4e.curiosity.novelty import make_episodic_novelty
 from sb3_ar4e.envs import normalize_setting
 from sb3_ar4e.experiments.fields import (
     ALGORITHMS,
@@ -68,7 +69,7 @@ def _check_numbers(config: Any) -> None:
         if value is None and "None" in kinds:
             continue
         if kinds == ["bool"] and not isinstance(value, bool):
-            raise ValueError(f"{item.name} must be true or false, got {value!r}")
+            raise ValueError(f"{item.name} must be True or False, got {value!r}")
         numeric = (int,) if kinds[0] == "int" else (int, float) if kinds[0] == "float" else None
         if numeric and (isinstance(value, bool) or not isinstance(value, numeric)):
             raise ValueError(f"{item.name} must be {'an int' if kinds[0] == 'int' else 'a number'}, got {value!r}")
@@ -133,6 +134,9 @@ class TrainConfig:
         module's error, before ``normalize_reward``). With ``"action"`` normalisation applied after it, each action's
         running mean takes in that action's usual factor and divides it back out, so a turn in a place already seen
         is paid about as much as a turn that finds a new one
+    :param novelty_kwargs: further settings of the episodic factor's class (``EpisodicReachability`` for
+        ``"reachability"``, e.g. ``{"updates": 4, "learning_rate": 1e-3}``; else ``EpisodicNovelty``); needs
+        ``episodic_novelty``
     :param lifelong_novelty: also divide r_i by sqrt(visits of s_t+1's code over the whole run) (Tang et al.'s
         count bonus); needs ``episodic_novelty``
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
@@ -220,6 +224,7 @@ class TrainConfig:
     center_reward: bool = False
     episodic_novelty: str | None = "frame"
     novelty_after_normalization: bool = False
+    novelty_kwargs: dict[str, Any] = field(default_factory=dict)
     lifelong_novelty: bool = False
     total_reward_clip: float | None = None
     success_fade: float | None = None
@@ -288,6 +293,13 @@ class TrainConfig:
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
         if self.lifelong_novelty and self.episodic_novelty is None:
             raise ValueError("lifelong_novelty counts the codes of episodic_novelty: set episodic_novelty too")
+        if self.novelty_kwargs and self.episodic_novelty is None:
+            raise ValueError("novelty_kwargs sets the episodic factor's class: set episodic_novelty too")
+        if self.novelty_kwargs:
+            try:  # cheap (the reachability network is built at the first frame): refused before a run dir exists
+                make_episodic_novelty(self.episodic_novelty, self.lifelong_novelty, **self.novelty_kwargs)
+            except (TypeError, ValueError) as error:
+                raise ValueError(f"novelty_kwargs: {error}") from None
         if self.lifelong_novelty and self.episodic_novelty == "reachability":
             raise ValueError("lifelong_novelty counts codes; episodic_novelty='reachability' has none to count")
         if self.curiosity_in_background is not None and not isinstance(self.curiosity_in_background, bool):
@@ -334,7 +346,7 @@ class TrainConfig:
         if "setting" in self.env_kwargs:
             raise ValueError("give the setting as TrainConfig.setting, not in env_kwargs")
         # JSON-normal dicts (tuples become lists), so a config read back from config.json compares equal
-        for name in ("curiosity_kwargs", "wrapper_kwargs", "algo_kwargs", "env_kwargs"):
+        for name in ("curiosity_kwargs", "wrapper_kwargs", "novelty_kwargs", "algo_kwargs", "env_kwargs"):
             setattr(self, name, json.loads(json.dumps(getattr(self, name))))
 
     @property

@@ -64,6 +64,7 @@ CURIOSITY_FIELDS: frozenset[str] = frozenset(
         "center_reward",
         "episodic_novelty",
         "novelty_after_normalization",
+        "novelty_kwargs",
         "total_reward_clip",
         "success_fade",
         "share_features",

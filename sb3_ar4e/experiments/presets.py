@@ -32,6 +32,7 @@ ADDED_FIELDS: dict[str, Any] = {
     "sil_timeout_bootstrap": True,
     "sil_replay": "beating",
     "novelty_after_normalization": False,
+    "novelty_kwargs": {},
 }
 
 #: Named sets of values one flag away (``train --preset NAME``). ``paper``: the paper's exact setup (its

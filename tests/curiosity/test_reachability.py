@@ -110,5 +110,12 @@ def test_bad_settings_and_frames_are_refused_with_what_was_expected():
     with pytest.raises(ValueError, match="no code to count|need a code"):
         make_episodic_novelty("reachability", lifelong=True)
     assert isinstance(make_episodic_novelty("reachability"), EpisodicReachability)
+    tuned = make_episodic_novelty("reachability", updates=4, learning_rate=1e-3)
+    assert (tuned.updates, tuned.learning_rate) == (4, 1e-3)
+    assert make_episodic_novelty("frame", lifelong=True, levels=8).levels == 8
+    with pytest.raises(ValueError, match="EpisodicReachability has no setting updatez; valid: memory_capacity"):
+        make_episodic_novelty("reachability", updatez=4)
+    with pytest.raises(ValueError, match="EpisodicNovelty has no setting code; valid: bits"):
+        make_episodic_novelty("frame", code="phi")  # the name picks the code
     with pytest.raises(ValueError, match="'reachability'"):
         make_episodic_novelty("places")

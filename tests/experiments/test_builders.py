@@ -5,8 +5,10 @@ from __future__ import annotations
 import pytest
 
 from sb3_ar4e import AR4EModule, ICMModule
+from sb3_ar4e.callback import find_reward_wrapper
+from sb3_ar4e.curiosity import EpisodicReachability
 from sb3_ar4e.experiments import TrainConfig
-from sb3_ar4e.experiments.builders import make_curiosity_module, make_env
+from sb3_ar4e.experiments.builders import make_curiosity_module, make_env, make_training_env
 
 
 @pytest.mark.parametrize(("method", "module_class"), [("ar4e", AR4EModule), ("icm", ICMModule)])
@@ -22,6 +24,24 @@ def test_the_modules_reward_fields_come_from_the_config(method, module_class):
     assert module.center_reward and module.reward_center is not None
     assert (module.eta, module.normalize_reward) == (0.02, "action")
     assert (module.feature_norm_coef, module.feature_norm_level) == (1.0, 20.0)
+
+
+def test_the_episodic_factors_settings_and_order_reach_the_wrapper():
+    config = TrainConfig(
+        n_envs=1,
+        device="cpu",
+        episodic_novelty="reachability",
+        novelty_kwargs={"updates": 4, "learning_rate": 1e-3},  # as `--set 'novelty_kwargs={...}'` gives it
+        novelty_after_normalization=True,
+    )
+    venv = make_env(config)
+    try:
+        wrapper = find_reward_wrapper(make_training_env(config, venv, make_curiosity_module(config, venv)))
+        novelty = wrapper.episodic_novelty
+        assert isinstance(novelty, EpisodicReachability) and (novelty.updates, novelty.learning_rate) == (4, 1e-3)
+        assert wrapper.reward_stream.novelty_after_normalization
+    finally:
+        venv.close()
 
 
 def test_centring_is_a_curiosity_field():

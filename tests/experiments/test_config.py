@@ -54,6 +54,12 @@ def test_inconsistent_options_are_refused():
     with pytest.raises(ValueError, match="'reachability' has none to count"):
         TrainConfig(episodic_novelty="reachability", lifelong_novelty=True)
     assert TrainConfig(episodic_novelty="reachability").episodic_novelty == "reachability"
+    with pytest.raises(ValueError, match="novelty_kwargs sets the episodic factor's class: set episodic_novelty"):
+        TrainConfig(episodic_novelty=None, novelty_kwargs={"updates": 4})
+    with pytest.raises(ValueError, match="novelty_kwargs: EpisodicReachability has no setting updatez"):
+        TrainConfig(episodic_novelty="reachability", novelty_kwargs={"updatez": 4})
+    with pytest.raises(ValueError, match="novelty_kwargs: train_interval >= 1, batch_size >= 2 and updates >= 0"):
+        TrainConfig(episodic_novelty="reachability", novelty_kwargs={"updates": -1})
 
 
 def test_names_and_canonical_spellings():
@@ -161,7 +167,7 @@ def test_a_non_number_in_a_numeric_field_is_named():
         TrainConfig(learning_rate="abc")
     with pytest.raises(ValueError, match="n_envs must be an int"):
         TrainConfig(n_envs=2.5)
-    with pytest.raises(ValueError, match="novelty_after_normalization must be true or false, got 'yes'"):
+    with pytest.raises(ValueError, match="novelty_after_normalization must be True or False, got 'yes'"):
         TrainConfig(novelty_after_normalization="yes")
 
 
