@@ -133,8 +133,8 @@ class TrainConfig:
     :param novelty_after_normalization: apply the episodic factor to the normalised r_i (default False: to the
         module's error, before ``normalize_reward``). With ``"action"`` normalisation applied after it, each action's
         running mean takes in that action's usual factor and divides it back out, so a turn in a place already seen
-        is paid about as much as a turn that finds a new one. Measured with reachability (docs/results.md): worse
-        on both tasks, since the contrast between actions it restores favours turns
+        is paid about as much as a turn that finds a new one. Measured with reachability (docs/results.md, 2 seeds
+        per task): no better on either task, and below a random agent's coverage on very sparse
     :param novelty_kwargs: further settings of the episodic factor's class (``EpisodicReachability`` for
         ``"reachability"``, e.g. ``{"updates": 4, "learning_rate": 1e-3}``; else ``EpisodicNovelty``); needs
         ``episodic_novelty``
