@@ -309,8 +309,8 @@ class CuriosityModule(nn.Module, ABC):
         :param actions: a_t of the transitions (``"action"`` normalisation divides by each action's mean)
         :param factor_after_normalization: apply ``factor`` to the normalised reward, so the normalisation's
             statistics see the errors alone; False (default) applies it to the error, and an ``"action"``
-            normalisation then divides out the factor's mean level per action: an agent that only turns in place
-            is paid as much per turn as one whose turns find new places
+            normalisation then divides out the factor's running mean per action, so the factor ranks the steps of
+            one action but pays no action more than another on average
         :return: float32 rewards, shape (B,)
         """
         reward = error.double().cpu().numpy()

@@ -294,6 +294,8 @@ class TrainConfig:
             raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
         if self.lifelong_novelty and self.episodic_novelty is None:
             raise ValueError("lifelong_novelty counts the codes of episodic_novelty: set episodic_novelty too")
+        if self.lifelong_novelty and self.episodic_novelty == "reachability":
+            raise ValueError("lifelong_novelty counts codes; episodic_novelty='reachability' has none to count")
         if self.novelty_kwargs and self.episodic_novelty is None:
             raise ValueError("novelty_kwargs sets the episodic factor's class: set episodic_novelty too")
         if self.novelty_kwargs:
@@ -301,8 +303,6 @@ class TrainConfig:
                 make_episodic_novelty(self.episodic_novelty, self.lifelong_novelty, **self.novelty_kwargs)
             except (TypeError, ValueError) as error:
                 raise ValueError(f"novelty_kwargs: {error}") from None
-        if self.lifelong_novelty and self.episodic_novelty == "reachability":
-            raise ValueError("lifelong_novelty counts codes; episodic_novelty='reachability' has none to count")
         if self.curiosity_in_background is not None and not isinstance(self.curiosity_in_background, bool):
             raise ValueError(
                 f"curiosity_in_background must be true, false or null, got {self.curiosity_in_background!r}"
