@@ -281,7 +281,8 @@ class EpisodicReachability:
         return statistics
 
     def get_state(self) -> dict[str, Any]:
-        """:return: the network's weights, Adam's state and the update count (memories belong to episodes)"""
+        """:return: the network's weights, Adam's state, the update count and the pair sampler's RNG (memories
+        belong to episodes)"""
         if self.network is None:
             return {}
         return {
@@ -289,6 +290,7 @@ class EpisodicReachability:
             "network": self.network.state_dict(),
             "optimizer": self.optimizer.state_dict(),
             "n_updates": self.n_updates,
+            "rng": self._rng.bit_generator.state,
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -299,6 +301,8 @@ class EpisodicReachability:
         self.network.load_state_dict(state["network"])
         self.optimizer.load_state_dict(state["optimizer"])
         self.n_updates = int(state["n_updates"])
+        if "rng" in state:  # checkpoints from before it was kept restart the sampler from the seed
+            self._rng.bit_generator.state = state["rng"]
 
 
 def _to_float(frames: np.ndarray) -> th.Tensor:

@@ -135,7 +135,10 @@ def make_training_env(config: TrainConfig, venv: VecEnv, module: CuriosityModule
             module,
             intrinsic_only=config.intrinsic_only,
             episodic_novelty=(
-                make_episodic_novelty(config.episodic_novelty, config.lifelong_novelty, **config.novelty_kwargs)
+                # the run's seed seeds the factor's own draws unless novelty_kwargs names one
+                make_episodic_novelty(
+                    config.episodic_novelty, config.lifelong_novelty, **{"seed": config.seed, **config.novelty_kwargs}
+                )
                 if config.episodic_novelty is not None
                 else None
             ),

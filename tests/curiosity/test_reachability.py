@@ -1,5 +1,7 @@
 """EpisodicReachability: a learned place memory per episode, 1 - similarity of s_t+1 to it."""
 
+from copy import deepcopy
+
 import numpy as np
 import pytest
 import torch as th
@@ -81,16 +83,23 @@ def _images(*places: int) -> th.Tensor:
 
 
 def test_a_state_round_trip_restores_the_network_and_its_optimizer():
-    novelty = EpisodicReachability(train_interval=1, history=40, unreachable_steps=10)
+    settings = {"train_interval": 1, "history": 40, "unreachable_steps": 10}
+    novelty = EpisodicReachability(**settings)
     for x in range(30):
         step(novelty, grey_frame(x)[None])
     assert novelty.n_updates > 0
-    copy = EpisodicReachability()
-    copy.set_state(novelty.get_state())
+    copy = EpisodicReachability(**settings)  # a resume builds it from the run's config
+    copy.set_state(deepcopy(novelty.get_state()))  # as a checkpoint's file gives it: Adam's state is not shared
     assert copy.n_updates == novelty.n_updates
     with th.no_grad():
         np.testing.assert_array_equal(novelty.network(_images(1), _images(9)), copy.network(_images(1), _images(9)))
     assert copy.optimizer.state_dict()["state"].keys() == novelty.optimizer.state_dict()["state"].keys()
+    novelty.reset()  # frames are not kept: from the same frames on, the copy draws the same pairs and trains alike
+    for x in range(30):
+        step(novelty, grey_frame(x)[None]), step(copy, grey_frame(x)[None])
+    assert copy.n_updates == novelty.n_updates > 0
+    with th.no_grad():
+        np.testing.assert_array_equal(novelty.network(_images(1), _images(9)), copy.network(_images(1), _images(9)))
     assert EpisodicReachability().get_state() == {}  # nothing built yet, nothing to keep
 
 

@@ -44,6 +44,17 @@ def test_the_episodic_factors_settings_and_order_reach_the_wrapper():
         venv.close()
 
 
+@pytest.mark.parametrize(("novelty_kwargs", "expected_seed"), [({}, 3), ({"seed": 7}, 7)])
+def test_the_episodic_factor_is_seeded_by_the_run_unless_its_settings_name_a_seed(novelty_kwargs, expected_seed):
+    config = TrainConfig(n_envs=1, device="cpu", seed=3, episodic_novelty="reachability", novelty_kwargs=novelty_kwargs)
+    venv = make_env(config)
+    try:
+        novelty = find_reward_wrapper(make_training_env(config, venv, make_curiosity_module(config, venv)))
+        assert novelty.episodic_novelty.seed == expected_seed
+    finally:
+        venv.close()
+
+
 def test_centring_is_a_curiosity_field():
     with pytest.raises(ValueError, match="center_reward set the curiosity module; method 'none' has none"):
         TrainConfig(method="none", center_reward=True)
