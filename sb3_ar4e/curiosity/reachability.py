@@ -14,6 +14,7 @@ The default values follow our reading of the EC paper; they were not checked aga
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 import numpy as np
@@ -285,13 +286,15 @@ class EpisodicReachability:
         belong to episodes)"""
         if self.network is None:
             return {}
-        return {
-            "frame_shape": self.frame_shape,
-            "network": self.network.state_dict(),
-            "optimizer": self.optimizer.state_dict(),
-            "n_updates": self.n_updates,
-            "rng": self._rng.bit_generator.state,
-        }
+        return copy.deepcopy(  # a copy: Adam's live moments would otherwise be shared with whoever loads it
+            {
+                "frame_shape": self.frame_shape,
+                "network": self.network.state_dict(),
+                "optimizer": self.optimizer.state_dict(),
+                "n_updates": self.n_updates,
+                "rng": self._rng.bit_generator.state,
+            }
+        )
 
     def set_state(self, state: dict[str, Any]) -> None:
         """:param state: a dict from :meth:`get_state`"""

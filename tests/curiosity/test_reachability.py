@@ -1,7 +1,5 @@
 """EpisodicReachability: a learned place memory per episode, 1 - similarity of s_t+1 to it."""
 
-from copy import deepcopy
-
 import numpy as np
 import pytest
 import torch as th
@@ -89,7 +87,7 @@ def test_a_state_round_trip_restores_the_network_and_its_optimizer():
         step(novelty, grey_frame(x)[None])
     assert novelty.n_updates > 0
     copy = EpisodicReachability(**settings)  # a resume builds it from the run's config
-    copy.set_state(deepcopy(novelty.get_state()))  # as a checkpoint's file gives it: Adam's state is not shared
+    copy.set_state(novelty.get_state())
     assert copy.n_updates == novelty.n_updates
     with th.no_grad():
         np.testing.assert_array_equal(novelty.network(_images(1), _images(9)), copy.network(_images(1), _images(9)))
