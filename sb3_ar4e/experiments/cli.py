@@ -110,7 +110,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         "--preset",
         choices=sorted(PRESETS),
         help="start from a named set of values: paper = the paper's exact setup; sil = the self-imitation "
-        "learner that reached the goal on dense (see README); --set and the options above still apply on top",
+        "learner that reached the goal on dense; search = sil with the settings that found a goal far from the "
+        "start most often (very sparse, a maze; see README); --set and the options above still apply on top",
     )
     how.add_argument(
         "--set",

@@ -39,7 +39,11 @@ ADDED_FIELDS: dict[str, Any] = {
 #: module learning rate, eq. 6 as printed, SB3's bootstrapped timeouts), where the defaults are what measured
 #: best on this project's machine (docs/results.md). ``sil``: the learner that reached the goal on dense
 #: MyWayHome (docs/results.md, Self-imitation): A3C's rate per env step, bootstrapped timeouts and
-#: self-imitation, of r_e alone with curiosity; it costs 2.4x the time per env step.
+#: self-imitation, of r_e alone with curiosity; it costs 2.4x the time per env step. ``search``: ``sil`` with the
+#: settings that found a goal far from the start most often in 300k-step screens (very sparse MyWayHome and the
+#: 2x3 maze, docs/results.md "Reachability that learns at once"): the SIL paper's replay of every success, r_e
+#: discounted at 0.999 with no living reward, A3C's module update rate, and the reachability factor whose
+#: network trains 4 times per interval at 1e-3.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {
         "curiosity_learning_rate": 1e-4,
@@ -63,14 +67,25 @@ PRESETS: dict[str, dict[str, Any]] = {
         "sil_reward": "extrinsic",
     },
 }
+PRESETS["search"] = {
+    **PRESETS["sil"],
+    "sil_replay": "rewarded",
+    "sil_timeout_bootstrap": False,
+    "extrinsic_gamma": 0.999,
+    "env_kwargs": {"living_reward": 0},
+    "curiosity_epochs": 2,
+    "curiosity_batch_size": 40,
+    "episodic_novelty": "reachability",
+    "novelty_kwargs": {"updates": 4, "learning_rate": 1e-3},
+}
 
 # a run without curiosity takes none of these: it has no module, and no r_i to tell r_e from
 _CURIOSITY_ONLY = CURIOSITY_FIELDS | {"sil_reward", "extrinsic_gamma", "intrinsic_returns"}
 
 
 def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
-    """The fields a preset sets, for a run of ``method`` (a run without curiosity takes no module field, and
-    self-imitates its one reward).
+    """The fields a preset sets, for a run of ``method`` (a run without curiosity takes no module field,
+    self-imitates its one reward and discounts it at the preset's ``extrinsic_gamma``).
 
     :param name: one of :data:`PRESETS`
     :param method: the run's method
@@ -80,5 +95,7 @@ def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
         raise ValueError(f"unknown preset {name!r}; valid: {', '.join(PRESETS)}")
     values = dict(PRESETS[name])
     if canonical_choice(method, METHODS, "method") == "none":
+        if "extrinsic_gamma" in values:  # its one reward is r_e, discounted as the curious run discounts r_e
+            values["gamma"] = values["extrinsic_gamma"]
         values = {key: value for key, value in values.items() if key not in _CURIOSITY_ONLY}
     return values

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
 
 from sb3_ar4e.experiments.episodes import read_episodes
@@ -85,3 +88,23 @@ def test_preset_paper_sets_the_papers_values_under_the_options_given(tmp_path):
     assert overrides["curiosity_learning_rate"] == 1e-4 and overrides["learning_rate"] == 7e-4
     args = build_parser().parse_args(["train", "--preset", "paper", "--method", "none"])
     assert "curiosity_learning_rate" not in config_overrides(args)
+
+
+KEPT_RUNS = Path(__file__).parents[2] / "docs" / "results" / "remedies"
+# where a run is kept and how long it runs, not what it trains
+_NOT_TRAINING = {"logdir", "name", "total_timesteps", "checkpoint_freq", "progress", "device"}
+
+
+@pytest.mark.parametrize(
+    ("method", "seed", "kept_run"),
+    [("ar4e", 1, "ar4e-vsparse-sil-rewarded-u8-reach-u4-s1"), ("none", 0, "none-vsparse-sil-rewarded-g999-s0")],
+)
+def test_preset_search_is_the_screened_very_sparse_configuration(method, seed, kept_run):
+    from sb3_ar4e.experiments import TrainConfig
+    from sb3_ar4e.experiments.cli import build_parser, config_overrides
+
+    argv = ["train", "--preset", "search", "--method", method, "--setting", "very_sparse", "--seed", str(seed)]
+    config = TrainConfig(**config_overrides(build_parser().parse_args(argv))).resolved().to_dict()
+    kept = TrainConfig.from_saved(json.loads((KEPT_RUNS / kept_run / "config.json").read_text())).resolved().to_dict()
+    differences = {k: (config[k], kept[k]) for k in config if k not in _NOT_TRAINING and config[k] != kept[k]}
+    assert differences == {}

@@ -127,7 +127,7 @@ def test_the_paper_preset_restores_the_papers_values_and_leaves_a_run_without_cu
     none = TrainConfig(method="none", **preset_values("paper", "none"))  # no module field for method none
     assert none.learning_rate == 1e-4
     assert set(PRESETS["paper"]) >= set(preset_values("paper", "none"))
-    with pytest.raises(ValueError, match="valid: paper, sil"):
+    with pytest.raises(ValueError, match="valid: paper, sil, search"):
         preset_values("fast")
 
 
