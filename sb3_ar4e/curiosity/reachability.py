@@ -234,9 +234,12 @@ class EpisodicReachability:
         for label, low, high in ((1, 1, self.reachable_steps), (0, self.unreachable_steps, self.history - 1)):
             # draw more candidates than needed, keep those inside one episode's recorded frames
             envs = self._rng.integers(n_envs, size=8 * count)
-            gaps = self._rng.integers(low, high + 1, size=8 * count)
             newest = self._written[envs] - 1
-            ends = newest - self._rng.integers(0, self.history, size=8 * count)
+            # gaps and ends within the frames recorded so far: the same draws once the ring is full, and pairs
+            # from a short history (a run's start, a resume) instead of candidates that all fall outside it
+            recorded = np.clip(self._written[envs], 1, self.history)
+            gaps = self._rng.integers(low, np.maximum(low, np.minimum(high, recorded - 1)) + 1)
+            ends = newest - self._rng.integers(0, recorded)
             starts = ends - gaps
             valid = (starts >= np.maximum(0, newest - self.history + 1)) & (ends <= newest)
             envs, starts, ends = envs[valid], starts[valid], ends[valid]

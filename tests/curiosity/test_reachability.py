@@ -38,6 +38,16 @@ def test_training_pairs_stay_inside_one_episode_at_the_asked_gaps():
     assert novelty.sample_pairs(400) is not None and novelty.n_updates == 0  # updates=0 never trains
 
 
+def test_a_history_shorter_than_the_ring_still_gives_a_full_batch():
+    novelty = EpisodicReachability(updates=0)  # a ring of 300 frames, negatives 25 or more steps apart
+    for x in range(40):  # one episode of 40 steps, as at a run's start or after a resume
+        step(novelty, grey_frame(x)[None])
+    first, second, labels = novelty.sample_pairs(64)
+    assert (labels == 0).sum() == (labels == 1).sum() == 32
+    gaps = np.abs(first[:, 0, 0, 0].astype(int) - second[:, 0, 0, 0].astype(int)) // 5
+    assert gaps[labels == 0].min() >= 25 and gaps[labels == 1].max() <= 5
+
+
 def test_memory_starts_empty_fills_to_its_capacity_and_empties_at_an_episode_end():
     novelty = EpisodicReachability(memory_capacity=3, novelty_threshold=1.0, updates=0)  # every state is novel
     frames = np.stack([corridor_frame(0), corridor_frame(50)])
