@@ -49,8 +49,8 @@ def test_the_episodic_factor_is_seeded_by_the_run_unless_its_settings_name_a_see
     config = TrainConfig(n_envs=1, device="cpu", seed=3, episodic_novelty="reachability", novelty_kwargs=novelty_kwargs)
     venv = make_env(config)
     try:
-        novelty = find_reward_wrapper(make_training_env(config, venv, make_curiosity_module(config, venv)))
-        assert novelty.episodic_novelty.seed == expected_seed
+        wrapper = find_reward_wrapper(make_training_env(config, venv, make_curiosity_module(config, venv)))
+        assert wrapper.episodic_novelty.seed == expected_seed
     finally:
         venv.close()
 
