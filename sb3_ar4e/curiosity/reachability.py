@@ -241,7 +241,7 @@ class EpisodicReachability:
             gaps = self._rng.integers(low, np.maximum(low, np.minimum(high, recorded - 1)) + 1)
             ends = newest - self._rng.integers(0, recorded)
             starts = ends - gaps
-            valid = (starts >= np.maximum(0, newest - self.history + 1)) & (ends <= newest)
+            valid = starts > newest - recorded  # the start inside the recorded frames too (the ends are)
             envs, starts, ends = envs[valid], starts[valid], ends[valid]
             same = self._episode[envs, starts % self.history] == self._episode[envs, ends % self.history]
             envs, starts, ends = envs[same][: count // 2], starts[same][: count // 2], ends[same][: count // 2]

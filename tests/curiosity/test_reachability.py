@@ -104,7 +104,8 @@ def test_a_state_round_trip_restores_the_network_and_its_optimizer():
     assert copy.optimizer.state_dict()["state"].keys() == novelty.optimizer.state_dict()["state"].keys()
     novelty.reset()  # frames are not kept: from the same frames on, the copy draws the same pairs and trains alike
     for x in range(30):
-        step(novelty, grey_frame(x)[None]), step(copy, grey_frame(x)[None])
+        step(novelty, grey_frame(x)[None])
+        step(copy, grey_frame(x)[None])
     assert copy.n_updates == novelty.n_updates > 0
     with th.no_grad():
         np.testing.assert_array_equal(novelty.network(_images(1), _images(9)), copy.network(_images(1), _images(9)))
