@@ -9,11 +9,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sb3_ar4e.curiosity.novelty import make_episodic_novelty
 from sb3_ar4e.envs import normalize_setting
+from sb3_ar4e.experiments.config_checks import check_config, check_field_types
 from sb3_ar4e.experiments.fields import (
     ALGORITHMS,
-    CHOICES,
     CURIOSITY_FIELDS,
     DEFAULT_LOSSES,
     LABELLED_FIELDS,
@@ -24,15 +23,7 @@ from sb3_ar4e.experiments.fields import (
     canonical_loss_row,
 )
 from sb3_ar4e.experiments.labels import run_label
-from sb3_ar4e.experiments.presets import ADDED_FIELDS, PRESETS
-from sb3_ar4e.recurrent_a2c.validation import (
-    SELF_IMITATION_REWARDS,
-    check_extrinsic_gamma,
-    check_intrinsic_returns,
-    check_self_imitation_replay,
-    has_extrinsic_value_head,
-)
-from sb3_ar4e.success_fade import SuccessFade
+from sb3_ar4e.experiments.presets import ADDED_FIELDS
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
 #: reference implementation (beta 0.2, eta 0.01).
@@ -59,20 +50,6 @@ class ConfigMismatchError(ValueError):
             f"cannot resume {run_dir}: its config differs in {len(differences)} field(s):\n{lines}\n"
             f"Only {', '.join(sorted(RESUMABLE_FIELDS))} may change on a resume; start a new run for the rest."
         )
-
-
-def _check_numbers(config: Any) -> None:
-    """Refuse a non-number in a numeric field (e.g. ``--set learning_rate=abc``) and a non-boolean in a boolean
-    one (``--set center_reward=yes``) before SB3 gets it."""
-    for item in dataclasses.fields(config):
-        value, kinds = getattr(config, item.name), str(item.type).replace(" ", "").split("|")
-        if value is None and "None" in kinds:
-            continue
-        if kinds == ["bool"] and not isinstance(value, bool):
-            raise ValueError(f"{item.name} must be True or False, got {value!r}")
-        numeric = (int,) if kinds[0] == "int" else (int, float) if kinds[0] == "float" else None
-        if numeric and (isinstance(value, bool) or not isinstance(value, numeric)):
-            raise ValueError(f"{item.name} must be {'an int' if kinds[0] == 'int' else 'a number'}, got {value!r}")
 
 
 @dataclass
@@ -262,90 +239,13 @@ class TrainConfig:
     logdir: str = "runs"
 
     def __post_init__(self) -> None:
-        _check_numbers(self)
+        check_field_types(self)
         self.method = canonical_choice(self.method, METHODS, "method")
         self.algo = canonical_choice(self.algo, ALGORITHMS, "algorithm")
         self.task = canonical_choice(self.task, TASKS, "task")
         self.setting = normalize_setting(self.setting)
         self.losses = canonical_loss_row(self.losses)
-        if self.sil_updates and self.algo != "recurrent_a2c":
-            raise ValueError(f"sil_updates (self-imitation) is a RecurrentA2C option; got algo={self.algo!r}")
-        if self.sil_reward not in SELF_IMITATION_REWARDS:
-            raise ValueError(f"sil_reward must be one of {SELF_IMITATION_REWARDS}, got {self.sil_reward!r}")
-        check_intrinsic_returns(self.intrinsic_returns, self.sil_updates, self.sil_reward)
-        if self.intrinsic_returns != "episodic" and (self.method == "none" or self.algo != "recurrent_a2c"):
-            raise ValueError(
-                f"intrinsic_returns={self.intrinsic_returns!r} splits r_i from r_e in RecurrentA2C's value: it needs "
-                f"a curiosity method and algo='recurrent_a2c'; got method={self.method!r}, algo={self.algo!r}"
-            )
-        if self.sil_reward != "total" and not self.sil_updates:
-            raise ValueError(f"sil_reward={self.sil_reward!r} picks what self-imitation replays: set sil_updates > 0")
-        check_self_imitation_replay(self.sil_timeout_bootstrap, self.sil_replay)
-        if (not self.sil_timeout_bootstrap or self.sil_replay != "beating") and not self.sil_updates:
-            raise ValueError(
-                "sil_timeout_bootstrap and sil_replay pick what self-imitation replays: set sil_updates > 0"
-            )
-        if self.extrinsic_gamma is not None and self.algo != "recurrent_a2c":
-            raise ValueError(f"extrinsic_gamma is a RecurrentA2C option; got algo={self.algo!r}")
-        check_extrinsic_gamma(
-            self.extrinsic_gamma, has_extrinsic_value_head(self.sil_updates, self.sil_reward, self.intrinsic_returns)
-        )
-        if self.share_features and self.method != "ar4e":
-            raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
-        if self.lifelong_novelty and self.episodic_novelty is None:
-            raise ValueError("lifelong_novelty counts the codes of episodic_novelty: set episodic_novelty too")
-        if self.lifelong_novelty and self.episodic_novelty == "reachability":
-            raise ValueError("lifelong_novelty counts codes; episodic_novelty='reachability' has none to count")
-        if self.novelty_kwargs and self.episodic_novelty is None:
-            raise ValueError("novelty_kwargs sets the episodic factor's class: set episodic_novelty too")
-        if self.novelty_kwargs:
-            try:  # cheap (the reachability network is built at the first frame): refused before a run dir exists
-                make_episodic_novelty(self.episodic_novelty, self.lifelong_novelty, **self.novelty_kwargs)
-            except (TypeError, ValueError) as error:
-                raise ValueError(f"novelty_kwargs: {error}") from None
-        if self.curiosity_in_background is not None and not isinstance(self.curiosity_in_background, bool):
-            raise ValueError(
-                f"curiosity_in_background must be true, false or null, got {self.curiosity_in_background!r}"
-            )
-        if self.share_features and self.curiosity_in_background:
-            raise ValueError(
-                "curiosity_in_background trains the module while the policy updates; with share_features both "
-                "would write the same forward model at once: set one of them to false"
-            )
-        if self.method != "ar4e" and self.losses != DEFAULT_LOSSES:
-            raise ValueError(f"losses={self.losses!r} picks a Table III row of AR4E; it needs method='ar4e'")
-        if self.method == "none" and self.intrinsic_only:
-            raise ValueError("intrinsic_only needs a curiosity method ('ar4e' or 'icm'): method 'none' has no r_i")
-        if self.method == "none" and (self.eta is not None or self.beta is not None):
-            raise ValueError("eta and beta set the curiosity module; method 'none' has none")
-        if self.method == "none":
-            curious = [name for name in sorted(CURIOSITY_FIELDS) if getattr(self, name) not in _neutral_values(name)]
-            if curious:
-                raise ValueError(f"{', '.join(curious)} set the curiosity module; method 'none' has none")
-        for name, valid in CHOICES.items():
-            if getattr(self, name) not in valid:
-                raise ValueError(f"{name} must be one of {', '.join(map(repr, valid))}, got {getattr(self, name)!r}")
-        positive = (
-            "n_envs",
-            "n_steps",
-            "frame_stack",
-            "checkpoint_freq",
-            "keep_checkpoints",
-            "position_interval",
-            "stats_window",
-        )
-        for name in (*positive, "log_interval", "torch_threads", "curiosity_epochs"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"{name} must be at least 1, got {getattr(self, name)!r}")
-        if self.success_fade is not None:
-            try:  # the fade's own check, named by this field
-                SuccessFade(self.success_fade)
-            except ValueError as error:
-                raise ValueError(f"success_fade is the fade's full_at: {error}") from None
-        if self.total_timesteps < 0:
-            raise ValueError(f"total_timesteps must be >= 0, got {self.total_timesteps}")
-        if "setting" in self.env_kwargs:
-            raise ValueError("give the setting as TrainConfig.setting, not in env_kwargs")
+        check_config(self)
         # JSON-normal dicts (tuples become lists), so a config read back from config.json compares equal
         for name in ("curiosity_kwargs", "wrapper_kwargs", "novelty_kwargs", "algo_kwargs", "env_kwargs"):
             setattr(self, name, json.loads(json.dumps(getattr(self, name))))
@@ -474,19 +374,3 @@ class TrainConfig:
         differences = self.resolved().differences(requested.resolved(), ignore=RESUMABLE_FIELDS)
         if differences:
             raise ConfigMismatchError(differences, run_dir)
-
-
-_FIELD_DEFAULTS: dict[str, Any] = {
-    f.name: f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
-    for f in dataclasses.fields(TrainConfig)
-}
-
-
-def _neutral_values(name: str) -> list[Any]:
-    """Values of a curiosity field that a run without curiosity may hold: today's default, the paper's, and
-    the value of runs saved before the field existed."""
-    values = [_FIELD_DEFAULTS[name]]
-    for source in (ADDED_FIELDS, PRESETS["paper"]):
-        if name in source:
-            values.append(source[name])
-    return values

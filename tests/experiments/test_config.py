@@ -1,4 +1,4 @@
-"""TrainConfig: paper defaults, validation that names the valid values, names, JSON and resume checks."""
+"""TrainConfig: paper defaults, canonical names that list the valid values, JSON and resume checks."""
 
 from __future__ import annotations
 
@@ -42,24 +42,6 @@ def test_unknown_values_list_the_valid_ones(changes, listed):
     with pytest.raises(ValueError, match="valid|expected") as error:
         TrainConfig(**changes)
     assert listed in str(error.value)
-
-
-def test_inconsistent_options_are_refused():
-    with pytest.raises(ValueError, match="intrinsic_only"):
-        TrainConfig(method="none", intrinsic_only=True)
-    with pytest.raises(ValueError, match="method='ar4e'"):
-        TrainConfig(method="icm", losses="L_F1+L_I")
-    with pytest.raises(ValueError, match="n_envs"):
-        TrainConfig(n_envs=0)
-    with pytest.raises(ValueError, match="'reachability' has none to count"):
-        TrainConfig(episodic_novelty="reachability", lifelong_novelty=True)
-    assert TrainConfig(episodic_novelty="reachability").episodic_novelty == "reachability"
-    with pytest.raises(ValueError, match="novelty_kwargs sets the episodic factor's class: set episodic_novelty"):
-        TrainConfig(episodic_novelty=None, novelty_kwargs={"updates": 4})
-    with pytest.raises(ValueError, match="novelty_kwargs: EpisodicReachability has no setting updatez"):
-        TrainConfig(episodic_novelty="reachability", novelty_kwargs={"updatez": 4})
-    with pytest.raises(ValueError, match="novelty_kwargs: train_interval >= 1, batch_size >= 2 and updates >= 0"):
-        TrainConfig(episodic_novelty="reachability", novelty_kwargs={"updates": -1})
 
 
 def test_names_and_canonical_spellings():
@@ -142,14 +124,6 @@ def test_the_sil_preset_is_the_dense_learner_and_a_run_without_curiosity_imitate
     assert (none.sil_updates, none.sil_reward) == (2, "total")  # the docs' no-curiosity rows
 
 
-def test_remedy_fields_are_checked_and_refused_without_curiosity():
-    with pytest.raises(ValueError, match="episodic_novelty must be one of"):
-        TrainConfig(episodic_novelty="pixels")
-    with pytest.raises(ValueError, match="normalize_features set the curiosity module"):
-        TrainConfig(method="none", normalize_features=True)
-    assert TrainConfig(method="none", timeout_as_terminal=True).timeout_as_terminal  # the agent's, not the module's
-
-
 def test_a_config_saved_before_the_remedy_fields_reads_back_as_it_was_trained(tmp_path):
     from sb3_ar4e.experiments.presets import ADDED_FIELDS
 
@@ -160,15 +134,6 @@ def test_a_config_saved_before_the_remedy_fields_reads_back_as_it_was_trained(tm
     # a saved config keeps its own values, and a new run takes today's defaults
     assert TrainConfig.from_saved({**old, "episodic_novelty": "frame"}).episodic_novelty == "frame"
     assert TrainConfig.from_dict(old).to_dict() == TrainConfig(method="ar4e", setting="sparse").to_dict()
-
-
-def test_a_non_number_in_a_numeric_field_is_named():
-    with pytest.raises(ValueError, match="learning_rate must be a number, got 'abc'"):
-        TrainConfig(learning_rate="abc")
-    with pytest.raises(ValueError, match="n_envs must be an int"):
-        TrainConfig(n_envs=2.5)
-    with pytest.raises(ValueError, match="novelty_after_normalization must be True or False, got 'yes'"):
-        TrainConfig(novelty_after_normalization="yes")
 
 
 def test_a_run_without_curiosity_saved_with_the_papers_values_still_reads_back(tmp_path):
