@@ -1,13 +1,10 @@
 """The interface every curiosity module shares: intrinsic rewards from batched numpy transitions, a loss
-with its parts, one Adam training pass, state save/load and parameter counts."""
+with its parts, one Adam training pass and parameter counts (its saving is in :mod:`persistence`)."""
 
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
-import os
-import pickle
 from abc import ABC, abstractmethod
 from typing import Any
 
@@ -18,11 +15,11 @@ from stable_baselines3.common.utils import get_device
 from torch import nn
 from torch.nn import functional as F
 
-from sb3_ar4e.atomic import atomic_open
 from sb3_ar4e.curiosity.action_balance import ActionFrequency
 from sb3_ar4e.curiosity.encoding import Encoding, select
 from sb3_ar4e.curiosity.loss import CuriosityLoss, feature_spread
 from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, RunningMean, normalization_mode
+from sb3_ar4e.curiosity.persistence import SavedCuriosityState
 from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
 from sb3_ar4e.networks import count_parameters
 
@@ -31,7 +28,7 @@ FEATURE_REDUCTIONS = ("sum", "mean")
 FEATURE_NORMALIZATIONS: tuple[bool | str, ...] = (False, True, "reward")
 
 
-class CuriosityModule(nn.Module, ABC):
+class CuriosityModule(SavedCuriosityState, nn.Module, ABC):
     """Base class of :class:`~sb3_ar4e.AR4EModule` and :class:`~sb3_ar4e.ICMModule`.
 
     Subclasses build their networks, then call :meth:`_setup_optimizer`, and implement
@@ -405,76 +402,6 @@ class CuriosityModule(nn.Module, ABC):
         counts["total"] = count_parameters(self)
         return counts
 
-    def get_state(self) -> dict[str, Any]:
-        """Everything needed to resume: class, config, spaces, weights, optimizer and reward statistics.
-
-        :return: a dict that ``torch.save`` can write
-        """
-        return {
-            "class": type(self).__name__,
-            "config": self.config,
-            "observation_space": self.observation_space,
-            "action_space": self.action_space,
-            "weights": copy.deepcopy(self.state_dict()),
-            "optimizer": copy.deepcopy(self.optimizer.state_dict()),
-            "reward_normalizer": self.reward_normalizer.get_state() if self.reward_normalizer else None,
-            "reward_center": self.reward_center.get_state() if self.reward_center else None,
-            "action_frequency": self.action_frequency.get_state() if self.action_frequency else None,
-            "n_updates": self.n_updates,
-            "generator": self.generator.get_state() if self.generator is not None else None,
-        }
-
-    def set_state(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`get_state` returned; the state must come from the same class and spaces.
-
-        :param state: a dict from :meth:`get_state`
-        """
-        if state.get("class") != type(self).__name__:
-            raise ValueError(f"State of a {state.get('class')} cannot be loaded into a {type(self).__name__}")
-        self.load_state_dict(state["weights"])
-        self.optimizer.load_state_dict(state["optimizer"])
-        if self.reward_normalizer is not None and state.get("reward_normalizer"):
-            self.reward_normalizer.set_state(state["reward_normalizer"])
-        if self.reward_center is not None and state.get("reward_center"):
-            self.reward_center.set_state(state["reward_center"])
-        if self.action_frequency is not None and state.get("action_frequency"):
-            self.action_frequency.set_state(state["action_frequency"])
-        self.n_updates = state["n_updates"]
-        if state.get("generator") is not None:
-            self.generator = self.generator or th.Generator(device=self.device)
-            self.generator.set_state(state["generator"])
-
-    def save(self, path: str | os.PathLike) -> None:
-        """Write :meth:`get_state` to ``path`` atomically (a temporary file, then a rename).
-
-        :param path: destination file
-        """
-        with atomic_open(path, "wb") as file:
-            th.save(self.get_state(), file)
-
-    def restore(self, path: str | os.PathLike) -> None:
-        """Load weights, optimizer and reward statistics saved by :meth:`save` into this module.
-
-        :param path: a file written by :meth:`save` from a module of the same class and spaces
-        """
-        self.set_state(_read_state(path))
-
-    @classmethod
-    def load(cls, path: str | os.PathLike, device: th.device | str = "auto") -> CuriosityModule:
-        """Rebuild a saved module (weights, optimizer and reward statistics included).
-
-        :param path: a file written by :meth:`save`
-        :param device: where to put the module
-        :return: the module, an instance of the class that saved it
-        """
-        state = _read_state(path)
-        module_class = _module_classes().get(state.get("class", ""))
-        if module_class is None or not issubclass(module_class, cls):
-            raise ValueError(f"{path} holds a {state.get('class')!r}, not a {cls.__name__}")
-        module = module_class(state["observation_space"], state["action_space"], device=device, **state["config"])
-        module.set_state(state)
-        return module
-
 
 def check_feature_norm_bound(coef: float, level: float) -> None:
     """Raise a ValueError naming what was expected for a bad ``feature_norm_coef`` or ``feature_norm_level``.
@@ -490,20 +417,3 @@ def check_feature_norm_bound(coef: float, level: float) -> None:
         raise ValueError(f"feature_norm_coef must be a finite number 0 or more, got {coef!r}")
     if not (finite(level) and level > 0):
         raise ValueError(f"feature_norm_level must be a finite number above 0, got {level!r}")
-
-
-def _read_state(path: str | os.PathLike) -> dict[str, Any]:
-    try:
-        return th.load(os.fspath(path), map_location="cpu", weights_only=False)
-    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError) as error:
-        raise ValueError(f"Cannot read a curiosity module from {path}: {error}") from error
-
-
-def _module_classes() -> dict[str, type[CuriosityModule]]:
-    classes: dict[str, type[CuriosityModule]] = {}
-    stack = [CuriosityModule]
-    while stack:
-        for sub in stack.pop().__subclasses__():
-            classes[sub.__name__] = sub
-            stack.append(sub)
-    return classes

@@ -1,4 +1,4 @@
-"""AR4EModule: eq. 6 reward, eq. 8 loss for every Table III row, negatives, layouts, state, bad input."""
+"""AR4EModule: eq. 6 reward, eq. 8 loss for every Table III row, negatives, layouts, bad input."""
 
 import numpy as np
 import pytest
@@ -6,7 +6,6 @@ import torch as th
 from gymnasium import spaces
 
 from sb3_ar4e import LOSS_ROWS, AR4EModule, ICMModule
-from sb3_ar4e.curiosity import CuriosityModule
 
 OBS = spaces.Box(0, 255, (1, 42, 42), np.uint8)
 ACTIONS = spaces.Discrete(4)
@@ -135,29 +134,6 @@ def test_non_finite_loss_raises_with_context_and_keeps_the_weights():
     for key, value in module.state_dict().items():
         assert th.equal(value, before[key]), key
     assert module.n_updates == 0
-
-
-def test_save_and_load_restore_weights_optimizer_and_rewards(tmp_path):
-    module = AR4EModule(OBS, ACTIONS, noop_action=3, normalize_reward=True, losses="L_F1+L_I")
-    obs, actions, next_obs = batch()
-    module.train_step(obs, actions, next_obs)
-    module.intrinsic_reward(obs, actions, next_obs)
-    module.save(tmp_path / "module.pt")
-    loaded = CuriosityModule.load(tmp_path / "module.pt")
-    assert isinstance(loaded, AR4EModule) and loaded.config == module.config
-    assert loaded.n_updates == 1 and loaded.reward_normalizer.count == module.reward_normalizer.count
-    assert loaded.optimizer.state_dict()["state"][0]["step"] == 1
-    # Same state: the same next update and the same rewards.
-    module.reward_normalizer.update(np.ones(1)), loaded.reward_normalizer.update(np.ones(1))
-    np.testing.assert_allclose(
-        loaded.intrinsic_reward(obs, actions, next_obs), module.intrinsic_reward(obs, actions, next_obs)
-    )
-    loaded.train_step(obs, actions, next_obs), module.train_step(obs, actions, next_obs)
-    for key, value in module.state_dict().items():
-        th.testing.assert_close(loaded.state_dict()[key], value)
-    (tmp_path / "broken.pt").write_bytes(b"not a checkpoint")
-    with pytest.raises(ValueError, match="broken.pt"):
-        AR4EModule.load(tmp_path / "broken.pt")
 
 
 def test_parameter_counts():
