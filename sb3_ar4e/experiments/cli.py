@@ -111,7 +111,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         choices=sorted(PRESETS),
         help="start from a named set of values: paper = the paper's exact setup; sil = the self-imitation "
         "learner that reached the goal on dense; search = sil with the settings that found a goal far from the "
-        "start most often (very sparse, a maze; see README); --set and the options above still apply on top",
+        "start most often (very sparse, a maze; see README); --set and the options above still apply on top, "
+        "and a dict given with --set (env_kwargs) adds its keys to the preset's",
     )
     how.add_argument(
         "--set",
@@ -125,7 +126,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
-    """The TrainConfig fields given on the command line.
+    """The TrainConfig fields given on the command line, over the preset's where ``--preset`` is given (a dict
+    field adds its keys to the preset's dict).
 
     :param args: parsed arguments of a parser with :func:`add_train_arguments`
     """
@@ -133,7 +135,12 @@ def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
     given = {name: value for name, value in vars(args).items() if name in fields and value is not None}
     given.update(dict(args.set))
     if getattr(args, "preset", None):
-        given = {**preset_values(args.preset, given.get("method", DEFAULTS.method)), **given}
+        values = preset_values(args.preset, given.get("method", DEFAULTS.method))
+        for name, value in given.items():
+            if isinstance(value, dict) and isinstance(values.get(name), dict):
+                value = {**values[name], **value}  # adds to the preset's keys: the maze keeps living_reward 0
+            values[name] = value
+        given = values
     return given
 
 

@@ -88,6 +88,8 @@ def test_preset_paper_sets_the_papers_values_under_the_options_given(tmp_path):
     assert overrides["curiosity_learning_rate"] == 1e-4 and overrides["learning_rate"] == 7e-4
     args = build_parser().parse_args(["train", "--preset", "paper", "--method", "none"])
     assert "curiosity_learning_rate" not in config_overrides(args)
+    args = build_parser().parse_args(["train", "--preset", "search", "--set", 'env_kwargs={"living_reward": -1e-4}'])
+    assert config_overrides(args)["env_kwargs"] == {"living_reward": -1e-4}  # a key given wins over the preset's
 
 
 KEPT_RUNS = Path(__file__).parents[2] / "docs" / "results" / "remedies"
@@ -95,16 +97,23 @@ KEPT_RUNS = Path(__file__).parents[2] / "docs" / "results" / "remedies"
 _NOT_TRAINING = {"logdir", "name", "total_timesteps", "checkpoint_freq", "progress", "device"}
 
 
+MAZE_2X3 = ["--task", "maze", "--set", 'env_kwargs={"size": [2, 3]}']  # living_reward 0 comes from the preset
+
+
 @pytest.mark.parametrize(
-    ("method", "seed", "kept_run"),
-    [("ar4e", 1, "ar4e-vsparse-sil-rewarded-u8-reach-u4-s1"), ("none", 0, "none-vsparse-sil-rewarded-g999-s0")],
+    ("argv", "kept_run"),
+    [
+        (["--setting", "very_sparse", "--seed", "1"], "ar4e-vsparse-sil-rewarded-u8-reach-u4-s1"),
+        (["--method", "none", "--setting", "very_sparse", "--seed", "0"], "none-vsparse-sil-rewarded-g999-s0"),
+        ([*MAZE_2X3, "--seed", "0"], "ar4e-maze2x3-sil-rewarded-u8-reach-u4-s0"),
+    ],
 )
-def test_preset_search_is_the_screened_very_sparse_configuration(method, seed, kept_run):
+def test_preset_search_is_the_screened_configuration(argv, kept_run):
     from sb3_ar4e.experiments import TrainConfig
     from sb3_ar4e.experiments.cli import build_parser, config_overrides
 
-    argv = ["train", "--preset", "search", "--method", method, "--setting", "very_sparse", "--seed", str(seed)]
-    config = TrainConfig(**config_overrides(build_parser().parse_args(argv))).resolved().to_dict()
+    args = build_parser().parse_args(["train", "--preset", "search", *argv])
+    config = TrainConfig(**config_overrides(args)).resolved().to_dict()
     kept = TrainConfig.from_saved(json.loads((KEPT_RUNS / kept_run / "config.json").read_text())).resolved().to_dict()
     differences = {k: (config[k], kept[k]) for k in config if k not in _NOT_TRAINING and config[k] != kept[k]}
     assert differences == {}
