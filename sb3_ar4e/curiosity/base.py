@@ -1,5 +1,5 @@
 """The interface every curiosity module shares: intrinsic rewards from batched numpy transitions, a loss
-with its parts, one Adam training pass and parameter counts (its saving is in :mod:`persistence`)."""
+with its parts, one Adam training pass and parameter counts (saving: :mod:`~sb3_ar4e.curiosity.persistence`)."""
 
 from __future__ import annotations
 
