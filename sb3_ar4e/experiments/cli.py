@@ -17,7 +17,7 @@ from sb3_ar4e.experiments.config import ConfigMismatchError, TrainConfig
 from sb3_ar4e.experiments.evaluate import evaluate_run
 from sb3_ar4e.experiments.fields import ALGORITHMS, METHODS, TASKS, canonical_loss_row
 from sb3_ar4e.experiments.plotting import PLOT_KINDS, plot_runs
-from sb3_ar4e.experiments.presets import PRESETS, preset_values
+from sb3_ar4e.experiments.presets import PRESETS, TIED_FIELDS, preset_values
 from sb3_ar4e.experiments.progress import PROGRESS_MODES
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config
 from sb3_ar4e.experiments.signals import sigterm_as_interrupt
@@ -111,8 +111,9 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
         choices=sorted(PRESETS),
         help="start from a named set of values: paper = the paper's exact setup; sil = the self-imitation "
         "learner that reached the goal on dense; search = sil with the settings that found a goal far from the "
-        "start most often (very sparse, a maze; see README); --set and the options above still apply on top, "
-        "and a dict given with --set (env_kwargs) adds its keys to the preset's",
+        "start most often (very sparse, a maze; see README); --set and the options above still apply on top; "
+        "a dict given with --set (env_kwargs) adds its keys to the preset's, and another episodic_novelty "
+        "drops the preset's novelty_kwargs",
     )
     how.add_argument(
         "--set",
@@ -127,7 +128,8 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
 
 def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
     """The TrainConfig fields given on the command line, over the preset's where ``--preset`` is given (a dict
-    field adds its keys to the preset's dict).
+    field adds its keys to the preset's dict; a field the user sets drops the preset's settings tied to it, see
+    :data:`~sb3_ar4e.experiments.presets.TIED_FIELDS`).
 
     :param args: parsed arguments of a parser with :func:`add_train_arguments`
     """
@@ -136,6 +138,9 @@ def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
     given.update(dict(args.set))
     if getattr(args, "preset", None):
         values = preset_values(args.preset, given.get("method", DEFAULTS.method))
+        for tied, field in TIED_FIELDS.items():
+            if field in given and given[field] != values.get(field):
+                values.pop(tied, None)  # the preset's reachability settings do not fit another factor
         for name, value in given.items():
             if isinstance(value, dict) and isinstance(values.get(name), dict):
                 value = {**values[name], **value}  # adds to the preset's keys: the maze keeps living_reward 0

@@ -79,6 +79,10 @@ PRESETS["search"] = {
     "novelty_kwargs": {"updates": 4, "learning_rate": 1e-3},
 }
 
+#: A preset's field that holds only beside its value of another: ``search``'s ``novelty_kwargs`` are its
+#: reachability factor's settings, so a run that names another ``episodic_novelty`` does not take them.
+TIED_FIELDS: dict[str, str] = {"novelty_kwargs": "episodic_novelty"}
+
 # a run without curiosity takes none of these: it has no module, and no r_i to tell r_e from
 _CURIOSITY_ONLY = CURIOSITY_FIELDS | {"sil_reward", "extrinsic_gamma", "intrinsic_returns"}
 

@@ -92,6 +92,20 @@ def test_preset_paper_sets_the_papers_values_under_the_options_given(tmp_path):
     assert config_overrides(args)["env_kwargs"] == {"living_reward": -1e-4}  # a key given wins over the preset's
 
 
+def test_preset_settings_of_a_factor_are_dropped_with_the_factor():
+    from sb3_ar4e.experiments import TrainConfig
+    from sb3_ar4e.experiments.cli import build_parser, config_overrides
+
+    # search's novelty_kwargs are reachability's: the position code would refuse them
+    args = build_parser().parse_args(["train", "--preset", "search", "--set", "episodic_novelty=position"])
+    overrides = config_overrides(args)
+    assert "novelty_kwargs" not in overrides and overrides["episodic_novelty"] == "position"
+    assert TrainConfig.from_dict(overrides).resolved().novelty_kwargs == {}
+    argv = ["--set", "episodic_novelty=reachability", "--set", 'novelty_kwargs={"updates": 2}']
+    args = build_parser().parse_args(["train", "--preset", "search", *argv])
+    assert config_overrides(args)["novelty_kwargs"] == {"updates": 2, "learning_rate": 1e-3}  # the same factor
+
+
 KEPT_RUNS = Path(__file__).parents[2] / "docs" / "results" / "remedies"
 # where a run is kept and how long it runs, not what it trains
 _NOT_TRAINING = {"logdir", "name", "total_timesteps", "checkpoint_freq", "progress", "device"}
