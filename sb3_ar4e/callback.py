@@ -11,6 +11,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecNormalize
 
 from sb3_ar4e.curiosity import CuriosityModule
+from sb3_ar4e.curiosity.lifelong import EpisodicAndLifelong
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
 from sb3_ar4e.envs import action_names
 from sb3_ar4e.transitions import Transitions
@@ -179,8 +180,13 @@ class AR4ECallback(BaseCallback):
         self.logger.record("curiosity/n_updates", n_updates)
         if self.wrapper.success_fade is not None:
             self.logger.record("curiosity/success_fade", self.wrapper.success_fade.scale)
-        if isinstance(self.wrapper.episodic_novelty, EpisodicReachability):
-            for name, value in self.wrapper.episodic_novelty.pop_statistics().items():
+        novelty = self.wrapper.episodic_novelty
+        if isinstance(novelty, EpisodicAndLifelong):
+            for name, value in novelty.lifelong.pop_statistics().items():
+                self.logger.record(f"lifelong/{name}", value)
+            novelty = novelty.episodic
+        if isinstance(novelty, EpisodicReachability):
+            for name, value in novelty.pop_statistics().items():
                 self.logger.record(f"reachability/{name}", value)
         names = action_names(self.wrapper)
         for name, value in zip(names, self.wrapper.pop_intrinsic_by_action(), strict=True):

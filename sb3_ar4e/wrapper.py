@@ -9,6 +9,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
+from sb3_ar4e.curiosity.lifelong import EpisodicAndLifelong
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty, make_episodic_novelty
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
 from sb3_ar4e.curiosity.spaces import spaces_match
@@ -63,7 +64,8 @@ class AR4ERewardWrapper(VecEnvWrapper):
     :param episodic_novelty: multiply r_i by 1 / sqrt(visits of s_t+1's code in the episode): ``"phi"``
         (SimHash of the module's features), ``"frame"`` (a coarse frame), ``"position"`` (the map cell of
         ``info["position"]``, an oracle place code), an :class:`EpisodicNovelty`; or by 1 - similarity to the
-        episode's memory of places, ``"reachability"`` or an :class:`EpisodicReachability`; or None (default, the
+        episode's memory of places, ``"reachability"`` or an :class:`EpisodicReachability`; either of them times a
+        lifelong factor, an :class:`~sb3_ar4e.curiosity.lifelong.EpisodicAndLifelong`; or None (default, the
         paper's reward)
     :param novelty_after_normalization: multiply the module's *normalised* reward by the episodic factor, so
         that its ``"action"`` normalisation, whose running means would otherwise take in the factor, cannot
@@ -84,7 +86,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         extrinsic_only: bool = False,
         record_transitions: bool = True,
         max_recorded_steps: int = 10_000,
-        episodic_novelty: str | EpisodicNovelty | EpisodicReachability | None = None,
+        episodic_novelty: str | EpisodicNovelty | EpisodicReachability | EpisodicAndLifelong | None = None,
         novelty_after_normalization: bool = False,
         total_reward_clip: float | None = None,
         success_fade: float | SuccessFade | None = None,

@@ -32,6 +32,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from sb3_ar4e.curiosity.lifelong import EpisodicAndLifelong, RandomNetworkDistillation
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
 
 #: How a state is coded: ``"frame"`` (a coarse image), ``"phi"`` (SimHash of the module's features) or
@@ -40,6 +41,9 @@ NOVELTY_CODES: tuple[str, ...] = ("frame", "phi", "position")
 #: Every episodic factor by name: the codes counted by :class:`EpisodicNovelty`, and ``"reachability"``
 #: (:class:`~sb3_ar4e.curiosity.reachability.EpisodicReachability`, a learned place memory).
 EPISODIC_FACTORS: tuple[str, ...] = (*NOVELTY_CODES, "reachability")
+#: What a factor does across episodes: nothing, divide by the code's lifelong count (True), or multiply by NGU's
+#: modulator from random network distillation (``"rnd"``, :mod:`~sb3_ar4e.curiosity.lifelong`).
+LIFELONG_FACTORS: tuple[bool | str, ...] = (False, True, "rnd")
 
 
 class EpisodicNovelty:
@@ -173,20 +177,30 @@ class EpisodicNovelty:
         self.lifelong_counts = Counter(state["lifelong_counts"])
 
 
-def make_episodic_novelty(name: str, lifelong: bool = False, **kwargs: Any) -> EpisodicNovelty | EpisodicReachability:
+def make_episodic_novelty(
+    name: str, lifelong: bool | str = False, **kwargs: Any
+) -> EpisodicNovelty | EpisodicReachability | EpisodicAndLifelong:
     """The episodic factor of this name.
 
     :param name: one of :data:`EPISODIC_FACTORS`
-    :param lifelong: also divide by the lifelong count of the code (not for ``"reachability"``, whose memory is
-        per episode)
+    :param lifelong: True: also divide by the lifelong count of the code (not for ``"reachability"``, whose
+        memory is per episode); ``"rnd"``: also multiply by NGU's lifelong modulator
+        (:class:`~sb3_ar4e.curiosity.lifelong.RandomNetworkDistillation`, seeded with ``kwargs``' seed), for any
+        factor; False: neither
     :param kwargs: further settings of its class (:class:`EpisodicReachability` for ``"reachability"``, else
         :class:`EpisodicNovelty`), e.g. ``updates=4``
     :raises ValueError: naming the valid factors, or the settings the class takes
     """
+    if lifelong not in LIFELONG_FACTORS:
+        raise ValueError(f"lifelong must be one of {', '.join(map(repr, LIFELONG_FACTORS))}, got {lifelong!r}")
+    if lifelong == "rnd":
+        episodic = make_episodic_novelty(name, False, **kwargs)
+        return EpisodicAndLifelong(episodic, RandomNetworkDistillation(seed=kwargs.get("seed", 0)))
     if name == "reachability":
         if lifelong:
             raise ValueError(
-                "lifelong counts need a code to count: use 'frame', 'phi' or 'position', not 'reachability'"
+                "lifelong counts need a code to count: use 'frame', 'phi' or 'position', not 'reachability' "
+                "(or lifelong 'rnd', which needs no code)"
             )
         return EpisodicReachability(**_settings_of(EpisodicReachability, kwargs))
     if name not in NOVELTY_CODES:

@@ -7,6 +7,7 @@ import torch as th
 
 from sb3_ar4e.curiosity.base import CuriosityModule
 from sb3_ar4e.curiosity.encoding import Encoding
+from sb3_ar4e.curiosity.lifelong import EpisodicAndLifelong
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
 
@@ -29,7 +30,7 @@ class IntrinsicRewardStream:
     def __init__(
         self,
         module: CuriosityModule,
-        novelty: EpisodicNovelty | EpisodicReachability | None = None,
+        novelty: EpisodicNovelty | EpisodicReachability | EpisodicAndLifelong | None = None,
         novelty_after_normalization: bool = False,
     ) -> None:
         self.module = module

@@ -29,6 +29,7 @@ from stable_baselines3.common.vec_env import VecEnv
 from sb3_ar4e.atomic import write_atomic
 from sb3_ar4e.callback import find_reward_wrapper
 from sb3_ar4e.curiosity import CuriosityModule
+from sb3_ar4e.curiosity.lifelong import EpisodicAndLifelong
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
 from sb3_ar4e.experiments.builders import algorithm_class
@@ -123,9 +124,9 @@ def save_checkpoint(
     return directory
 
 
-def novelty_with_state(env: VecEnv | None) -> EpisodicNovelty | EpisodicReachability | None:
+def novelty_with_state(env: VecEnv | None) -> EpisodicNovelty | EpisodicReachability | EpisodicAndLifelong | None:
     """The episodic factor of the env's curiosity wrapper when it keeps state across episodes (lifelong counts,
-    a trained reachability network): part of a run's state.
+    a trained reachability network, a lifelong RND predictor): part of a run's state.
 
     :param env: a VecEnv chain, or None
     """

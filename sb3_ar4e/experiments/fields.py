@@ -80,6 +80,7 @@ CHOICES: dict[str, tuple[Any, ...]] = {
     "feature_reduction": (None, "sum", "mean"),
     "normalize_reward": (None, "reward", "return", "action", "balanced"),
     "episodic_novelty": (None, "phi", "frame", "position", "reachability"),
+    "lifelong_novelty": (False, True, "rnd"),
     "vec_env": ("dummy", "threaded"),
 }
 

@@ -20,6 +20,11 @@ def test_inconsistent_options_are_refused():
     with pytest.raises(ValueError, match="'reachability' has none to count"):
         TrainConfig(episodic_novelty="reachability", lifelong_novelty=True)
     assert TrainConfig(episodic_novelty="reachability").episodic_novelty == "reachability"
+    assert TrainConfig(episodic_novelty="reachability", lifelong_novelty="rnd").lifelong_novelty == "rnd"
+    with pytest.raises(ValueError, match="lifelong_novelty must be one of False, True, 'rnd', got 'counts'"):
+        TrainConfig(lifelong_novelty="counts")
+    with pytest.raises(ValueError, match="lifelong_novelty acts on the factor of episodic_novelty"):
+        TrainConfig(episodic_novelty=None, lifelong_novelty="rnd")
     with pytest.raises(ValueError, match="novelty_kwargs sets the episodic factor's class: set episodic_novelty"):
         TrainConfig(episodic_novelty=None, novelty_kwargs={"updates": 4})
     with pytest.raises(ValueError, match="novelty_kwargs: EpisodicReachability has no setting updatez"):

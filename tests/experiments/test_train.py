@@ -387,6 +387,26 @@ def test_the_reachability_network_is_logged_checkpointed_and_resumed_with_backgr
     assert accuracy and all(0 <= value <= 1 for value in accuracy + factors)
 
 
+def test_the_lifelong_predictor_is_logged_checkpointed_and_resumed_with_the_reachability_network(tmp_path):
+    config = tiny_config(tmp_path, total_timesteps=80, episodic_novelty="reachability", lifelong_novelty="rnd")
+    run_dir = train(config, progress="none")
+    state = th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)
+    assert state["lifelong"]["n_updates"] == 2 and state["lifelong"]["pixel_statistics"][2] == 80  # a frame per step
+    assert state["episodic"]["n_updates"] > 0  # the reachability network's state is saved beside it
+    resumed = CaptureAtStart()
+    train(dataclasses.replace(config, total_timesteps=120), run_dir, resume=True, progress="none", callbacks=[resumed])
+    assert resumed.novelty_state["lifelong"]["error_statistics"] == state["lifelong"]["error_statistics"]
+    assert_same_tensors(resumed.novelty_state["lifelong"]["predictor"], state["lifelong"]["predictor"])
+    assert_same_tensors(resumed.novelty_state["episodic"]["network"], state["episodic"]["network"])
+    assert th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["lifelong"]["n_updates"] == 3
+    (events, *_) = sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
+    accumulator = EventAccumulator(str(events))
+    accumulator.Reload()
+    modulators = [event.value for event in accumulator.Scalars("lifelong/modulator_mean")]
+    assert modulators and all(1.0 <= value <= 5.0 for value in modulators)
+    assert accumulator.Scalars("reachability/factor_mean")
+
+
 def test_background_training_logs_each_episodes_intrinsic_return_and_may_be_switched_on_a_resume(tmp_path):
     run_dir = train(tiny_config(tmp_path, total_timesteps=80, curiosity_in_background=True), progress="none")
     episodes = read_episodes(run_dir / "episodes.csv")
