@@ -17,6 +17,7 @@ import numpy as np
 import torch as th
 from torch import nn
 
+from sb3_ar4e.curiosity.diagnostics import MeansSincePop
 from sb3_ar4e.curiosity.normalization import window_weight
 from sb3_ar4e.networks import UniverseHead
 
@@ -69,7 +70,7 @@ class RandomNetworkDistillation:
         self.pixel_var: np.ndarray | None = None
         self.pixel_count = 0
         self._pending: list[np.ndarray] = []
-        self._statistics: dict[str, list[float]] = {}
+        self._statistics = MeansSincePop()
 
     def _build(self, frame_shape: tuple[int, ...]) -> None:
         channels, height, width = frame_shape
@@ -123,8 +124,8 @@ class RandomNetworkDistillation:
         self._update_error_statistics(errors)
         std = np.sqrt(self.error_var) + 1e-12
         alpha = np.clip(1.0 + (errors - self.error_mean) / std, 1.0, self.max_modulator)
-        self._add_statistic("error", float(errors.mean()))
-        self._add_statistic("modulator_mean", float(alpha.mean()))
+        self._statistics.add("error", float(errors.mean()))
+        self._statistics.add("modulator_mean", float(alpha.mean()))
         self._pending.append(frames.copy())
         if len(self._pending) >= self.train_interval:
             self._train(np.concatenate(self._pending))
@@ -152,16 +153,11 @@ class RandomNetworkDistillation:
                 loss.backward()
                 self.optimizer.step()
                 self.n_updates += 1
-                self._add_statistic("loss", float(loss.detach()))
-
-    def _add_statistic(self, name: str, value: float) -> None:
-        self._statistics.setdefault(name, []).append(value)
+                self._statistics.add("loss", float(loss.detach()))
 
     def pop_statistics(self) -> dict[str, float]:
         """Means since the last call: the predictor's ``error`` and training ``loss``, and ``modulator_mean``."""
-        statistics = {name: float(np.mean(values)) for name, values in self._statistics.items()}
-        self._statistics = {}
-        return statistics
+        return self._statistics.pop()
 
     def get_state(self) -> dict[str, Any]:
         """:return: both networks' weights, Adam's state, the update count and the error statistics (the

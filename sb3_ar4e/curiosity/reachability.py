@@ -22,6 +22,7 @@ import torch as th
 import torch.nn.functional as F
 from torch import nn
 
+from sb3_ar4e.curiosity.diagnostics import MeansSincePop
 from sb3_ar4e.networks import UniverseHead
 
 
@@ -115,7 +116,7 @@ class EpisodicReachability:
         self.n_updates = 0
         self._rng = np.random.default_rng(seed)
         self._steps = 0
-        self._statistics: dict[str, list[float]] = {}
+        self._statistics = MeansSincePop()
         self.reset()
 
     def reset(self) -> None:
@@ -198,8 +199,8 @@ class EpisodicReachability:
         done_rows = np.asarray(done_rows, dtype=np.int64)
         self._memory_size[done_rows] = 0
         self._episode_number[done_rows] += 1  # frames recorded from now on belong to the envs' next episodes
-        self._add_statistic("factor_mean", float(factors.mean()))
-        self._add_statistic("memory_size", float(self._memory_size.mean()))
+        self._statistics.add("factor_mean", float(factors.mean()))
+        self._statistics.add("memory_size", float(self._memory_size.mean()))
         self._steps += 1
         if self._steps % self.train_interval == 0 and self.updates:
             self._train()
@@ -269,20 +270,15 @@ class EpisodicReachability:
                 self.optimizer.step()
                 self.n_updates += 1
                 accuracy = ((logits.detach() > 0).float() == target).float().mean()
-                self._add_statistic("loss", float(loss.detach()))
-                self._add_statistic("accuracy", float(accuracy))
+                self._statistics.add("loss", float(loss.detach()))
+                self._statistics.add("accuracy", float(accuracy))
         with th.no_grad():  # the memory's halves of the comparator, with the new weights
             self._projection = self.network.memory_side(self._memory)
-
-    def _add_statistic(self, name: str, value: float) -> None:
-        self._statistics.setdefault(name, []).append(value)
 
     def pop_statistics(self) -> dict[str, float]:
         """Means since the last call: the network's ``loss`` and pair ``accuracy``, the ``factor_mean`` and the
         envs' mean ``memory_size`` (keys missing until they have a value)."""
-        statistics = {name: float(np.mean(values)) for name, values in self._statistics.items()}
-        self._statistics = {}
-        return statistics
+        return self._statistics.pop()
 
     def get_state(self) -> dict[str, Any]:
         """:return: the network's weights, Adam's state, the update count and the pair sampler's RNG (memories
