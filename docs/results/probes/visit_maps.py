@@ -31,7 +31,7 @@ def main() -> None:
     geometry = read_map_geometry()
     (x_low, y_low), (x_high, y_high) = geometry.vertices.min(0) - CELL, geometry.vertices.max(0) + CELL
     x_edges, y_edges = np.arange(x_low, x_high + CELL, CELL), np.arange(y_low, y_high + CELL, CELL)
-    figure = Figure(figsize=(5 * len(args.runs), 4.4), layout="constrained")
+    figure = Figure(figsize=(5 * len(args.runs), 4.8), layout="constrained")
     for axes, run in zip(np.atleast_1d(figure.subplots(1, len(args.runs))), args.runs, strict=True):
         positions = read_positions(run / "positions.csv")
         span = (positions["step"] >= start) & (positions["step"] < (stop or np.inf))
@@ -44,7 +44,7 @@ def main() -> None:
         until = f"{stop // 1000}k" if stop else "end"
         axes.set_title(f"{run.name}\nsteps {start // 1000}k-{until}, {int(span.sum()):,} positions", fontsize=8)
         axes.tick_params(labelsize=7)
-    figure.savefig(args.out, dpi=80)
+    figure.savefig(args.out, dpi=80, pad_inches=0.2, bbox_inches="tight")
     print(f"wrote {args.out}")
 
 
