@@ -183,10 +183,10 @@ def make_episodic_novelty(
     """The episodic factor of this name.
 
     :param name: one of :data:`EPISODIC_FACTORS`
-    :param lifelong: True: also divide by the lifelong count of the code (not for ``"reachability"``, whose
-        memory is per episode); ``"rnd"``: also multiply by NGU's lifelong modulator
-        (:class:`~sb3_ar4e.curiosity.lifelong.RandomNetworkDistillation`, seeded with ``kwargs``' seed), for any
-        factor; False: neither
+    :param lifelong: True: also divide by the lifelong count of the code (for ``"reachability"``, of the
+        state's landmark: :class:`~sb3_ar4e.curiosity.landmarks.ReachabilityLandmarks`); ``"rnd"``: also
+        multiply by NGU's lifelong modulator (:class:`~sb3_ar4e.curiosity.lifelong.RandomNetworkDistillation`,
+        seeded with ``kwargs``' seed), for any factor; False: neither
     :param kwargs: further settings of its class (:class:`EpisodicReachability` for ``"reachability"``, else
         :class:`EpisodicNovelty`), e.g. ``updates=4``
     :raises ValueError: naming the valid factors, or the settings the class takes
@@ -197,12 +197,7 @@ def make_episodic_novelty(
         episodic = make_episodic_novelty(name, False, **kwargs)
         return EpisodicAndLifelong(episodic, RandomNetworkDistillation(seed=kwargs.get("seed", 0)))
     if name == "reachability":
-        if lifelong:
-            raise ValueError(
-                "lifelong counts need a code to count: use 'frame', 'phi' or 'position', not 'reachability' "
-                "(or lifelong 'rnd', which needs no code)"
-            )
-        return EpisodicReachability(**_settings_of(EpisodicReachability, kwargs))
+        return EpisodicReachability(lifelong=lifelong, **_settings_of(EpisodicReachability, kwargs, ("lifelong",)))
     if name not in NOVELTY_CODES:
         raise ValueError(f"episodic novelty must be one of {EPISODIC_FACTORS}, got {name!r}")
     return EpisodicNovelty(name, lifelong=lifelong, **_settings_of(EpisodicNovelty, kwargs, ("code", "lifelong")))

@@ -9,6 +9,9 @@ from the env's own dynamics, so it needs no ``info["position"]`` (the oracle ``"
 
 The network trains itself every ``train_interval`` VecEnv steps, on pairs drawn from each env's recent frames.
 Memory embeddings are re-projected after each update, but not re-embedded: a memory lives one episode.
+With ``lifelong=True`` the factor is also divided by the square root of the visits of the state's landmark over
+the whole run (:class:`~sb3_ar4e.curiosity.landmarks.ReachabilityLandmarks`), the learned counterpart of the
+oracle position code's lifelong counts.
 The default values follow our reading of the EC paper; they were not checked against its code.
 """
 
@@ -23,6 +26,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from sb3_ar4e.curiosity.diagnostics import MeansSincePop
+from sb3_ar4e.curiosity.landmarks import ReachabilityLandmarks
 from sb3_ar4e.networks import UniverseHead
 
 
@@ -71,6 +75,8 @@ class EpisodicReachability:
     :param updates: network updates per interval
     :param learning_rate: Adam's learning rate
     :param seed: seed of the network's weights and of the pair sampling
+    :param lifelong: also divide the factor by sqrt(visits of the state's landmark over the whole run)
+    :param landmark_capacity: landmarks the lifelong count keeps at most
     """
 
     code = "reachability"
@@ -90,6 +96,8 @@ class EpisodicReachability:
         updates: int = 1,
         learning_rate: float = 3e-4,
         seed: int = 0,
+        lifelong: bool = False,
+        landmark_capacity: int = 2000,
     ) -> None:
         if memory_capacity < 1:
             raise ValueError(f"memory_capacity must be at least 1, got {memory_capacity}")
@@ -117,7 +125,14 @@ class EpisodicReachability:
         self._rng = np.random.default_rng(seed)
         self._steps = 0
         self._statistics = MeansSincePop()
+        self.landmarks = ReachabilityLandmarks(landmark_capacity, novelty_threshold) if lifelong else None
+        self._frames_of_codes: np.ndarray | None = None  # the frames :meth:`codes` embedded, for the landmarks
         self.reset()
+
+    @property
+    def lifelong(self) -> bool:
+        """Whether the factor also divides by the lifelong visits of the state's landmark."""
+        return self.landmarks is not None
 
     def reset(self) -> None:
         """Forget every env's memory and recent frames (the VecEnv was reset); the network stays."""
@@ -165,13 +180,15 @@ class EpisodicReachability:
         elif frames.shape[1:] != self.frame_shape:
             raise ValueError(f"reachability was built for frames {self.frame_shape}, got {frames.shape[1:]}")
         self._record(frames)
+        self._frames_of_codes = frames
         with th.no_grad():
             return self.network.embedding(_to_float(frames))
 
     def factor(self, codes: th.Tensor, done_rows: np.ndarray) -> np.ndarray:
-        """Compare each env's s_t+1 with its memory, store it if novel, and return ``1 - similarity``; envs in
-        ``done_rows`` then start a new episode with an empty memory. Every ``train_interval`` calls the network
-        trains on pairs from the recent frames.
+        """Compare each env's s_t+1 with its memory, store it if novel, and return ``1 - similarity`` (with
+        ``lifelong``, over the square root of its landmark's visits); envs in ``done_rows`` then start a new
+        episode with an empty memory. Every ``train_interval`` calls the network trains on pairs from the recent
+        frames.
 
         :param codes: :meth:`codes` of each env's s_t+1
         :param done_rows: indices of the envs whose episode ended with this step
@@ -196,6 +213,11 @@ class EpisodicReachability:
                 slot = size if size < self.memory_capacity else int(self._rng.integers(self.memory_capacity))
                 self._memory[i, slot], self._projection[i, slot] = codes[i], memory_projections[i]
                 self._memory_size[i] = max(size, slot + 1)
+        if self.landmarks is not None:
+            visits = self.landmarks.visit(self.network, codes, self._frames_of_codes)
+            factors /= np.sqrt(visits)
+            self._statistics.add("landmarks", float(len(self.landmarks)))
+            self._statistics.add("landmark_visits", float(visits.mean()))
         done_rows = np.asarray(done_rows, dtype=np.int64)
         self._memory_size[done_rows] = 0
         self._episode_number[done_rows] += 1  # frames recorded from now on belong to the envs' next episodes
@@ -274,26 +296,30 @@ class EpisodicReachability:
                 self._statistics.add("accuracy", float(accuracy))
         with th.no_grad():  # the memory's halves of the comparator, with the new weights
             self._projection = self.network.memory_side(self._memory)
+        if self.landmarks is not None:
+            self.landmarks.refresh(self.network)
 
     def pop_statistics(self) -> dict[str, float]:
         """Means since the last call: the network's ``loss`` and pair ``accuracy``, the ``factor_mean`` and the
-        envs' mean ``memory_size`` (keys missing until they have a value)."""
+        envs' mean ``memory_size``; with ``lifelong``, the number of ``landmarks`` and the mean
+        ``landmark_visits`` of the states met (keys missing until they have a value)."""
         return self._statistics.pop()
 
     def get_state(self) -> dict[str, Any]:
-        """:return: the network's weights, Adam's state, the update count and the pair sampler's RNG (memories
-        belong to episodes)"""
+        """:return: the network's weights, Adam's state, the update count, the pair sampler's RNG and, with
+        ``lifelong``, the landmarks and their visits (memories belong to episodes)"""
         if self.network is None:
             return {}
-        return copy.deepcopy(  # a copy: Adam's live moments would otherwise be shared with whoever loads it
-            {
-                "frame_shape": self.frame_shape,
-                "network": self.network.state_dict(),
-                "optimizer": self.optimizer.state_dict(),
-                "n_updates": self.n_updates,
-                "rng": self._rng.bit_generator.state,
-            }
-        )
+        state = {
+            "frame_shape": self.frame_shape,
+            "network": self.network.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "n_updates": self.n_updates,
+            "rng": self._rng.bit_generator.state,
+        }
+        if self.landmarks is not None:
+            state["landmarks"] = self.landmarks.get_state()
+        return copy.deepcopy(state)  # a copy: Adam's live moments would otherwise be shared with whoever loads it
 
     def set_state(self, state: dict[str, Any]) -> None:
         """:param state: a dict from :meth:`get_state`"""
@@ -305,6 +331,8 @@ class EpisodicReachability:
         self.n_updates = int(state["n_updates"])
         if "rng" in state:  # checkpoints from before it was kept restart the sampler from the seed
             self._rng.bit_generator.state = state["rng"]
+        if self.landmarks is not None:
+            self.landmarks.set_state(state.get("landmarks", {}), self.network)
 
 
 def _to_float(frames: np.ndarray) -> th.Tensor:

@@ -116,10 +116,11 @@ class TrainConfig:
         ``"reachability"``, e.g. ``{"updates": 4, "learning_rate": 1e-3}``; else ``EpisodicNovelty``); needs
         ``episodic_novelty``
     :param lifelong_novelty: True: also divide r_i by sqrt(visits of s_t+1's code over the whole run) (Tang et
-        al.'s count bonus; not with ``"reachability"``); ``"rnd"``: also multiply it by NGU's lifelong modulator,
-        clip(1 + (e - mean e) / std e, 1, 5), e the error of a predictor of a fixed random network on s_t+1, which
-        falls where the run has often been (:class:`~sb3_ar4e.curiosity.lifelong.RandomNetworkDistillation`);
-        either needs ``episodic_novelty``
+        al.'s count bonus; with ``"reachability"``, of its landmark, a place the run has met:
+        :class:`~sb3_ar4e.curiosity.landmarks.ReachabilityLandmarks`); ``"rnd"``: also multiply it by NGU's
+        lifelong modulator, clip(1 + (e - mean e) / std e, 1, 5), e the error of a predictor of a fixed random
+        network on s_t+1, which falls where the run has often been
+        (:class:`~sb3_ar4e.curiosity.lifelong.RandomNetworkDistillation`); either needs ``episodic_novelty``
     :param total_reward_clip: clip r_e + r_i to [-c, c] (the ICM reference: 1); None does not clip
     :param success_fade: multiply r_i by ``max(0, 1 - s / success_fade)``, ``s`` the success share of the
         last 100 episodes: 1.0 fades curiosity linearly as the goal is found; None (default) does not fade

@@ -112,11 +112,6 @@ def check_curiosity(config: TrainConfig) -> None:
         raise ValueError("share_features feeds AR4E's phi to the policy; it needs method='ar4e'")
     if config.lifelong_novelty and config.episodic_novelty is None:
         raise ValueError("lifelong_novelty acts on the factor of episodic_novelty: set episodic_novelty too")
-    if config.lifelong_novelty and config.lifelong_novelty != "rnd" and config.episodic_novelty == "reachability":
-        raise ValueError(
-            "lifelong_novelty=true counts codes; episodic_novelty='reachability' has none to count "
-            "(lifelong_novelty='rnd' needs none)"
-        )
     if config.novelty_kwargs and config.episodic_novelty is None:
         raise ValueError("novelty_kwargs sets the episodic factor's class: set episodic_novelty too")
     if config.novelty_kwargs:

@@ -91,8 +91,6 @@ def test_make_episodic_novelty_builds_the_product_for_any_factor_and_refuses_wha
     assert isinstance(combined, EpisodicAndLifelong) and combined.keeps_run_state
     assert isinstance(combined.episodic, EpisodicReachability) and combined.episodic.updates == 4
     assert combined.lifelong.seed == 7
-    with pytest.raises(ValueError, match="lifelong 'rnd', which needs no code"):
-        make_episodic_novelty("reachability", True)
     with pytest.raises(ValueError, match="lifelong must be one of False, True, 'rnd', got 'counts'"):
         make_episodic_novelty("frame", "counts")
 

@@ -125,8 +125,6 @@ def test_bad_settings_and_frames_are_refused_with_what_was_expected():
     novelty.codes(None, np.zeros((2, 1, 12, 12), np.uint8))
     with pytest.raises(ValueError, match=r"built for frames \(1, 12, 12\)"):
         novelty.codes(None, np.zeros((2, 1, 10, 10), np.uint8))
-    with pytest.raises(ValueError, match="no code to count|need a code"):
-        make_episodic_novelty("reachability", lifelong=True)
     assert isinstance(make_episodic_novelty("reachability"), EpisodicReachability)
     tuned = make_episodic_novelty("reachability", updates=4, learning_rate=1e-3)
     assert (tuned.updates, tuned.learning_rate) == (4, 1e-3)

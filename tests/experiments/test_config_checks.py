@@ -17,8 +17,7 @@ def test_inconsistent_options_are_refused():
         TrainConfig(method="icm", losses="L_F1+L_I")
     with pytest.raises(ValueError, match="n_envs"):
         TrainConfig(n_envs=0)
-    with pytest.raises(ValueError, match="'reachability' has none to count"):
-        TrainConfig(episodic_novelty="reachability", lifelong_novelty=True)
+    assert TrainConfig(episodic_novelty="reachability", lifelong_novelty=True).lifelong_novelty is True  # landmarks
     assert TrainConfig(episodic_novelty="reachability").episodic_novelty == "reachability"
     assert TrainConfig(episodic_novelty="reachability", lifelong_novelty="rnd").lifelong_novelty == "rnd"
     with pytest.raises(ValueError, match="lifelong_novelty must be one of False, True, 'rnd', got 'counts'"):

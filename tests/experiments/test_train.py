@@ -387,6 +387,24 @@ def test_the_reachability_network_is_logged_checkpointed_and_resumed_with_backgr
     assert accuracy and all(0 <= value <= 1 for value in accuracy + factors)
 
 
+def test_reachability_landmarks_are_counted_logged_checkpointed_and_resumed(tmp_path):
+    config = tiny_config(tmp_path, total_timesteps=80, episodic_novelty="reachability", lifelong_novelty=True)
+    run_dir = train(config, progress="none")
+    landmarks = th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["landmarks"]
+    assert landmarks["counts"].sum() == 80 and len(landmarks["frames"]) == len(landmarks["counts"])  # one per step
+    assert landmarks["frames"].shape[1:] == (1, 42, 42)
+    resumed = CaptureAtStart()
+    train(dataclasses.replace(config, total_timesteps=120), run_dir, resume=True, progress="none", callbacks=[resumed])
+    assert resumed.novelty_state["landmarks"]["counts"].tolist() == landmarks["counts"].tolist()
+    final = th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["landmarks"]
+    assert final["counts"].sum() == 120
+    (events, *_) = sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
+    accumulator = EventAccumulator(str(events))
+    accumulator.Reload()
+    assert [event.value for event in accumulator.Scalars("reachability/landmarks")][-1] >= 1
+    assert all(value >= 1 for value in (event.value for event in accumulator.Scalars("reachability/landmark_visits")))
+
+
 def test_the_lifelong_predictor_is_logged_checkpointed_and_resumed_with_the_reachability_network(tmp_path):
     config = tiny_config(tmp_path, total_timesteps=80, episodic_novelty="reachability", lifelong_novelty="rnd")
     run_dir = train(config, progress="none")
