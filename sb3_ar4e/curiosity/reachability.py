@@ -77,6 +77,9 @@ class EpisodicReachability:
     :param seed: seed of the network's weights and of the pair sampling
     :param lifelong: also divide the factor by sqrt(visits of the state's landmark over the whole run)
     :param landmark_capacity: landmarks the lifelong count keeps at most
+    :param landmark_start_updates: network updates before the lifelong count starts: an untrained comparator's
+        similarity is noise, and the landmarks it makes would stay for the whole run (measured on very sparse,
+        counting from the first step: 1,280 landmarks in the first 10k steps, then 40 in the next 40k)
     """
 
     code = "reachability"
@@ -98,6 +101,7 @@ class EpisodicReachability:
         seed: int = 0,
         lifelong: bool = False,
         landmark_capacity: int = 2000,
+        landmark_start_updates: int = 500,
     ) -> None:
         if memory_capacity < 1:
             raise ValueError(f"memory_capacity must be at least 1, got {memory_capacity}")
@@ -125,7 +129,10 @@ class EpisodicReachability:
         self._rng = np.random.default_rng(seed)
         self._steps = 0
         self._statistics = MeansSincePop()
+        if landmark_start_updates < 0:
+            raise ValueError(f"landmark_start_updates must be 0 or more, got {landmark_start_updates}")
         self.landmarks = ReachabilityLandmarks(landmark_capacity, novelty_threshold) if lifelong else None
+        self.landmark_start_updates = landmark_start_updates
         self._frames_of_codes: np.ndarray | None = None  # the frames :meth:`codes` embedded, for the landmarks
         self.reset()
 
@@ -186,7 +193,8 @@ class EpisodicReachability:
 
     def factor(self, codes: th.Tensor, done_rows: np.ndarray) -> np.ndarray:
         """Compare each env's s_t+1 with its memory, store it if novel, and return ``1 - similarity`` (with
-        ``lifelong``, over the square root of its landmark's visits); envs in ``done_rows`` then start a new
+        ``lifelong``, once the network has trained ``landmark_start_updates`` times, over the square root of its
+        landmark's visits); envs in ``done_rows`` then start a new
         episode with an empty memory. Every ``train_interval`` calls the network trains on pairs from the recent
         frames.
 
@@ -213,7 +221,7 @@ class EpisodicReachability:
                 slot = size if size < self.memory_capacity else int(self._rng.integers(self.memory_capacity))
                 self._memory[i, slot], self._projection[i, slot] = codes[i], memory_projections[i]
                 self._memory_size[i] = max(size, slot + 1)
-        if self.landmarks is not None:
+        if self.landmarks is not None and self.n_updates >= self.landmark_start_updates:
             visits = self.landmarks.visit(self.network, codes, self._frames_of_codes)
             factors /= np.sqrt(visits)
             self._statistics.add("landmarks", float(len(self.landmarks)))

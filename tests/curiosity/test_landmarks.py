@@ -78,7 +78,8 @@ def step(novelty: EpisodicReachability, frames: np.ndarray, done_rows: np.ndarra
 
 def test_the_lifelong_factor_is_the_episodic_one_over_the_root_of_its_landmarks_visits():
     settings = {"train_interval": 1, "batch_size": 32, "learning_rate": 3e-3, "history": 50, "unreachable_steps": 15}
-    plain, lifelong = EpisodicReachability(**settings), EpisodicReachability(lifelong=True, **settings)
+    plain = EpisodicReachability(**settings)
+    lifelong = EpisodicReachability(lifelong=True, landmark_start_updates=0, **settings)
     ratios = []
     for _ in range(4):  # every episode walks from the corridor's start to its middle
         for x in range(25):
@@ -92,10 +93,23 @@ def test_the_lifelong_factor_is_the_episodic_one_over_the_root_of_its_landmarks_
     assert visits[-25:].mean() > visits[:25].mean()  # and each episode finds them more visited
     statistics = lifelong.pop_statistics()
     assert 1 <= statistics["landmarks"] < 100 and statistics["landmark_visits"] >= 1
-    copy = EpisodicReachability(lifelong=True, **settings)
+    copy = EpisodicReachability(lifelong=True, landmark_start_updates=0, **settings)
     copy.set_state(lifelong.get_state())
     assert len(copy.landmarks) == len(lifelong.landmarks)
     assert copy.landmarks.counts.tolist() == lifelong.landmarks.counts.tolist()
+
+
+def test_the_count_starts_once_the_network_has_trained_enough():
+    novelty = EpisodicReachability(lifelong=True, landmark_start_updates=10, train_interval=1, history=40)
+    counted = []
+    for x in range(40):
+        step(novelty, grey_frame(x)[None])
+        counted.append(len(novelty.landmarks))
+    first = counted.index(1)  # the step after the 10th update: the count starts with one landmark
+    assert novelty.n_updates > 10 and first > 0 and counted[first - 1] == 0
+    assert novelty.landmarks.counts.sum() == 40 - first
+    with pytest.raises(ValueError, match="landmark_start_updates must be 0 or more, got -1"):
+        EpisodicReachability(lifelong=True, landmark_start_updates=-1)
 
 
 def test_make_episodic_novelty_counts_landmarks_for_reachability_and_bad_settings_are_refused():

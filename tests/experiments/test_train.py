@@ -388,7 +388,13 @@ def test_the_reachability_network_is_logged_checkpointed_and_resumed_with_backgr
 
 
 def test_reachability_landmarks_are_counted_logged_checkpointed_and_resumed(tmp_path):
-    config = tiny_config(tmp_path, total_timesteps=80, episodic_novelty="reachability", lifelong_novelty=True)
+    config = tiny_config(
+        tmp_path,
+        total_timesteps=80,
+        episodic_novelty="reachability",
+        lifelong_novelty=True,
+        novelty_kwargs={"landmark_start_updates": 0},  # a tiny run's network never trains 500 times
+    )
     run_dir = train(config, progress="none")
     landmarks = th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["landmarks"]
     assert landmarks["counts"].sum() == 80 and len(landmarks["frames"]) == len(landmarks["counts"])  # one per step
