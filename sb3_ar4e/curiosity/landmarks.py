@@ -10,6 +10,11 @@ below the threshold) becomes a landmark. The factor is ``1 / sqrt(visits of the 
 Landmarks live as long as the run, while the network keeps learning, so they keep their frames and are
 re-embedded every ``refresh_every`` training intervals of the network (an episode's memory only re-projects its
 embeddings). That costs one embedding of every landmark's frame, which is why it is not done at every update.
+
+Measured, it does not work as built (docs/results.md, "Lifelong factors on a second seed"): matched by the highest
+similarity over hundreds of landmarks, every state of a random walk from the very sparse start found a landmark
+with a similarity of 0.86-0.97 (medians) at every distance, so no place was paid as new; the agents covered fewer
+cells than a random agent. A run-wide memory needs a stricter match than this one.
 """
 
 from __future__ import annotations
