@@ -194,9 +194,8 @@ class EpisodicReachability:
     def factor(self, codes: th.Tensor, done_rows: np.ndarray) -> np.ndarray:
         """Compare each env's s_t+1 with its memory, store it if novel, and return ``1 - similarity`` (with
         ``lifelong``, once the network has trained ``landmark_start_updates`` times, over the square root of its
-        landmark's visits); envs in ``done_rows`` then start a new
-        episode with an empty memory. Every ``train_interval`` calls the network trains on pairs from the recent
-        frames.
+        landmark's visits); envs in ``done_rows`` then start a new episode with an empty memory. Every
+        ``train_interval`` calls the network trains on pairs from the recent frames.
 
         :param codes: :meth:`codes` of each env's s_t+1
         :param done_rows: indices of the envs whose episode ended with this step

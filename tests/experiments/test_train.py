@@ -76,6 +76,14 @@ class CaptureAtStart(BaseCallback):
         return True
 
 
+def logged(run_dir: Path, tag: str) -> list[float]:
+    """The values a run logged to TensorBoard under ``tag``, in order (from its first events file)."""
+    (events, *_) = sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
+    accumulator = EventAccumulator(str(events))
+    accumulator.Reload()
+    return [event.value for event in accumulator.Scalars(tag)]
+
+
 def assert_same_tensors(left: dict, right: dict) -> None:
     assert left.keys() == right.keys()
     for key in left:
@@ -275,11 +283,8 @@ def test_a_run_that_cannot_start_leaves_no_run_directory(tmp_path):
 
 def test_tensorboard_logs_the_share_of_each_action(tmp_path):
     run_dir = train(tiny_config(tmp_path, method="none", total_timesteps=80, log_interval=1), progress="none")
-    (events,) = (run_dir / "tensorboard").rglob("events.out.tfevents.*")
-    accumulator = EventAccumulator(str(events))
-    accumulator.Reload()
     names = ("MOVE_FORWARD", "TURN_RIGHT", "TURN_LEFT", "NOOP")
-    shares = [accumulator.Scalars(f"rollout/action_share/{name}")[-1].value for name in names]
+    shares = [logged(run_dir, f"rollout/action_share/{name}")[-1] for name in names]
     assert sum(shares) == pytest.approx(1.0) and all(0 < share < 1 for share in shares)  # a fresh policy mixes
 
 
@@ -379,11 +384,7 @@ def test_the_reachability_network_is_logged_checkpointed_and_resumed_with_backgr
     assert resumed.novelty_after_normalization  # the config's field reached the wrapper's reward stream
     assert_same_tensors(resumed.novelty_state["network"], state["network"])
     assert th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["n_updates"] > state["n_updates"]
-    (events, *_) = sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
-    accumulator = EventAccumulator(str(events))
-    accumulator.Reload()
-    accuracy = [event.value for event in accumulator.Scalars("reachability/accuracy")]
-    factors = [event.value for event in accumulator.Scalars("reachability/factor_mean")]
+    accuracy, factors = logged(run_dir, "reachability/accuracy"), logged(run_dir, "reachability/factor_mean")
     assert accuracy and all(0 <= value <= 1 for value in accuracy + factors)
 
 
@@ -404,11 +405,8 @@ def test_reachability_landmarks_are_counted_logged_checkpointed_and_resumed(tmp_
     assert resumed.novelty_state["landmarks"]["counts"].tolist() == landmarks["counts"].tolist()
     final = th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["landmarks"]
     assert final["counts"].sum() == 120
-    (events, *_) = sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
-    accumulator = EventAccumulator(str(events))
-    accumulator.Reload()
-    assert [event.value for event in accumulator.Scalars("reachability/landmarks")][-1] >= 1
-    assert all(value >= 1 for value in (event.value for event in accumulator.Scalars("reachability/landmark_visits")))
+    assert logged(run_dir, "reachability/landmarks")[-1] >= 1
+    assert all(value >= 1 for value in logged(run_dir, "reachability/landmark_visits"))
 
 
 def test_the_lifelong_predictor_is_logged_checkpointed_and_resumed_with_the_reachability_network(tmp_path):
@@ -423,12 +421,9 @@ def test_the_lifelong_predictor_is_logged_checkpointed_and_resumed_with_the_reac
     assert_same_tensors(resumed.novelty_state["lifelong"]["predictor"], state["lifelong"]["predictor"])
     assert_same_tensors(resumed.novelty_state["episodic"]["network"], state["episodic"]["network"])
     assert th.load(latest_checkpoint(run_dir) / NOVELTY_FILE, weights_only=False)["lifelong"]["n_updates"] == 3
-    (events, *_) = sorted((run_dir / "tensorboard").rglob("events.out.tfevents.*"))
-    accumulator = EventAccumulator(str(events))
-    accumulator.Reload()
-    modulators = [event.value for event in accumulator.Scalars("lifelong/modulator_mean")]
+    modulators = logged(run_dir, "lifelong/modulator_mean")
     assert modulators and all(1.0 <= value <= 5.0 for value in modulators)
-    assert accumulator.Scalars("reachability/factor_mean")
+    assert logged(run_dir, "reachability/factor_mean")
 
 
 def test_background_training_logs_each_episodes_intrinsic_return_and_may_be_switched_on_a_resume(tmp_path):
