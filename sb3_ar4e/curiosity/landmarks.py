@@ -48,7 +48,7 @@ class ReachabilityLandmarks:
             raise ValueError(f"novelty_threshold must lie in (0, 1], got {novelty_threshold}")
         self.capacity, self.novelty_threshold = capacity, novelty_threshold
         self.refresh_every, self.refresh_batch = refresh_every, refresh_batch
-        self._updates_since_refresh = 0
+        self._intervals_since_refresh = 0
         self.frames: np.ndarray | None = None  # (capacity, C, H, W) uint8
         self.counts = np.zeros(capacity, dtype=np.int64)
         self.size = 0
@@ -59,32 +59,36 @@ class ReachabilityLandmarks:
     def __len__(self) -> int:
         return self.size
 
-    def visit(self, network: Any, codes: th.Tensor, frames: np.ndarray) -> np.ndarray:
+    def visit(
+        self, network: Any, state_projections: th.Tensor, memory_projections: th.Tensor, frames: np.ndarray
+    ) -> np.ndarray:
         """Count each state as a visit of its nearest landmark, or make it a new landmark (visited once). The
         states are taken one after another, so envs that stand in one new place make one landmark, not several.
 
-        :param network: the reachability network that embedded ``codes``
-        :param codes: embeddings of the states, shape (B, d)
+        :param network: the reachability network whose comparator projected the states
+        :param state_projections: the states' ``state_side`` halves of the comparator, shape (B, hidden)
+        :param memory_projections: their ``memory_side`` halves, kept for the states that become landmarks
         :param frames: the same states' frames, uint8 (B, C, H, W)
         :return: each state's landmark's visits, this one included, int64 shape (B,)
         """
         frames = np.asarray(frames)
-        if len(frames) != len(codes) or frames.ndim != 4:
-            raise ValueError(f"expected one (C, H, W) frame per code, got frames {frames.shape} for {len(codes)}")
+        if len(frames) != len(state_projections) or frames.ndim != 4:
+            raise ValueError(
+                f"expected one (C, H, W) frame per state, got frames {frames.shape} for {len(state_projections)}"
+            )
         if self.frames is None:
-            self._allocate(frames.shape[1:], network.memory_side.out_features)
+            self._allocate(frames.shape[1:], memory_projections.shape[1])
         elif frames.shape[1:] != self.frames.shape[1:]:
             raise ValueError(f"the landmarks hold frames {self.frames.shape[1:]}, got {frames.shape[1:]}")
-        visits = np.empty(len(codes), dtype=np.int64)
+        visits = np.empty(len(frames), dtype=np.int64)
         with th.no_grad():
-            states = network.state_side(codes)
-            projections = network.memory_side(codes).numpy()
+            states, projections = state_projections, memory_projections.numpy()
             known = self.size
-            similarity = self._similarity(network, slice(0, known), states[:, None, :])
-            for i in range(len(codes)):
+            similarity = self.similarity(network, states[:, None, :])
+            for i in range(len(frames)):
                 row = similarity[i]
                 if self.size > known:  # landmarks made by this batch's earlier states
-                    row = np.concatenate([row, self._similarity(network, slice(known, self.size), states[i])])
+                    row = np.concatenate([row, self.similarity(network, states[i], slice(known, self.size))])
                 nearest = int(row.argmax()) if len(row) else -1
                 if (nearest < 0 or row[nearest] < self.novelty_threshold) and self.size < self.capacity:
                     nearest = self.size
@@ -94,9 +98,17 @@ class ReachabilityLandmarks:
                 visits[i] = self.counts[nearest]
         return visits
 
-    def _similarity(self, network: Any, rows: slice, states: th.Tensor) -> np.ndarray:
-        """Sigmoid of the comparator between the landmarks ``rows`` and ``states`` (broadcast)."""
-        logits = network.logits(th.from_numpy(self._projection[rows]), states)
+    def similarity(self, network: Any, states: th.Tensor, rows: slice | None = None) -> np.ndarray:
+        """The comparator's sigmoid between landmarks and states.
+
+        :param network: the reachability network
+        :param states: ``state_side`` halves, broadcast against the landmarks: (hidden,) or (B, 1, hidden)
+        :param rows: the landmarks to compare with (default all)
+        :return: float64, shape (n,) or (B, n)
+        """
+        rows = slice(0, self.size) if rows is None else rows
+        with th.no_grad():
+            logits = network.logits(th.from_numpy(self._projection[rows]), states)
         return th.sigmoid(logits).double().numpy()
 
     def refresh(self, network: Any, force: bool = False) -> None:
@@ -106,10 +118,10 @@ class ReachabilityLandmarks:
         :param network: the reachability network, just trained
         :param force: re-embed now, whatever the count
         """
-        self._updates_since_refresh += 1
-        if not force and self._updates_since_refresh < self.refresh_every:
+        self._intervals_since_refresh += 1
+        if not force and self._intervals_since_refresh < self.refresh_every:
             return
-        self._updates_since_refresh = 0
+        self._intervals_since_refresh = 0
         with th.no_grad():
             for start in range(0, self.size, self.refresh_batch):
                 rows = slice(start, min(start + self.refresh_batch, self.size))
@@ -119,6 +131,7 @@ class ReachabilityLandmarks:
     def _allocate(self, frame_shape: tuple[int, ...], projection_dim: int) -> None:
         self.frames = np.zeros((self.capacity, *frame_shape), dtype=np.uint8)
         self._projection = np.zeros((self.capacity, projection_dim), dtype=np.float32)
+        self.counts, self.size = np.zeros(self.capacity, dtype=np.int64), 0
 
     def get_state(self) -> dict[str, Any]:
         """:return: the landmarks' frames and visit counts (their projections are recomputed on load)"""
@@ -136,7 +149,5 @@ class ReachabilityLandmarks:
             raise ValueError(f"the state holds {len(frames)} landmarks, more than capacity {self.capacity}")
         self._allocate(frames.shape[1:], network.memory_side.out_features)
         self.size = len(frames)
-        self.frames[: self.size] = frames
-        self.counts = np.zeros(self.capacity, dtype=np.int64)
-        self.counts[: self.size] = counts
+        self.frames[: self.size], self.counts[: self.size] = frames, counts
         self.refresh(network, force=True)

@@ -208,7 +208,8 @@ class EpisodicReachability:
                 self._memory = th.zeros(n_envs, self.memory_capacity, codes.shape[1])
                 self._projection = th.zeros(n_envs, self.memory_capacity, self.network.memory_side.out_features)
                 self._memory_size = np.zeros(n_envs, dtype=np.int64)
-            logits = self.network.logits(self._projection, self.network.state_side(codes)[:, None, :])
+            state_projections = self.network.state_side(codes)
+            logits = self.network.logits(self._projection, state_projections[:, None, :])
             similarity = th.sigmoid(logits).double().numpy()
             memory_projections = self.network.memory_side(codes)  # one batch, for the envs whose state is stored
         factors = np.empty(n_envs, dtype=np.float64)
@@ -221,7 +222,7 @@ class EpisodicReachability:
                 self._memory[i, slot], self._projection[i, slot] = codes[i], memory_projections[i]
                 self._memory_size[i] = max(size, slot + 1)
         if self.landmarks is not None and self.n_updates >= self.landmark_start_updates:
-            visits = self.landmarks.visit(self.network, codes, self._frames_of_codes)
+            visits = self.landmarks.visit(self.network, state_projections, memory_projections, self._frames_of_codes)
             factors /= np.sqrt(visits)
             self._statistics.add("landmarks", float(len(self.landmarks)))
             self._statistics.add("landmark_visits", float(visits.mean()))

@@ -23,7 +23,8 @@ def network_that_finds(reachable: bool) -> ReachabilityNetwork:
 def visit(landmarks: ReachabilityLandmarks, network: ReachabilityNetwork, frames: np.ndarray) -> list[int]:
     with th.no_grad():
         codes = network.embedding(th.as_tensor(frames, dtype=th.float32) / 255.0)
-    return landmarks.visit(network, codes, frames).tolist()
+        states, memories = network.state_side(codes), network.memory_side(codes)
+    return landmarks.visit(network, states, memories, frames).tolist()
 
 
 def frames_of(*values: int) -> np.ndarray:
@@ -121,5 +122,5 @@ def test_make_episodic_novelty_counts_landmarks_for_reachability_and_bad_setting
     with pytest.raises(ValueError, match=r"novelty_threshold must lie in \(0, 1\]"):
         ReachabilityLandmarks(novelty_threshold=0.0)
     landmarks, network = ReachabilityLandmarks(), network_that_finds(True)
-    with pytest.raises(ValueError, match="one .C, H, W. frame per code"):
-        landmarks.visit(network, th.zeros(2, network.embedding.output_dim), frames_of(1))
+    with pytest.raises(ValueError, match="one .C, H, W. frame per state"):
+        landmarks.visit(network, th.zeros(2, 128), th.zeros(2, 128), frames_of(1))

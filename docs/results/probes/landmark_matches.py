@@ -49,10 +49,8 @@ def main() -> None:
     frames, positions = random_walk(args.setting, 8, args.steps, args.seed)
     with th.no_grad():
         states = network.state_side(network.embedding(th.as_tensor(frames, dtype=th.float32) / 255.0))
-        projection = th.from_numpy(landmarks._projection[: len(landmarks)])
-        similarity = th.cat([th.sigmoid(network.logits(projection, s[:, None, :])) for s in states.split(256)])
-    best, nearest = similarity.max(dim=1)
-    best, visits = best.numpy(), landmarks.counts[nearest.numpy()]
+    similarity = np.concatenate([landmarks.similarity(network, part[:, None, :]) for part in states.split(256)])
+    best, visits = similarity.max(axis=1), landmarks.counts[similarity.argmax(axis=1)]
     cells = np.linalg.norm(positions - positions[0], axis=1) / DEFAULT_CELL_SIZE
     print(f"{len(landmarks)} landmarks, {landmarks.counts[: len(landmarks)].sum()} visits; {len(best)} walk states")
     for low, high in ((0, 2), (2, 5), (5, 10), (10, 1000)):
