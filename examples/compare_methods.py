@@ -19,7 +19,10 @@ args = parser.parse_args()
 runs = []
 for method in ("ar4e", "icm", "none"):
     for seed in args.seeds:
-        config = TrainConfig(method, args.setting, seed=seed, total_timesteps=args.timesteps, logdir=args.logdir)
+        # train's default preset (search) for each method: the run without curiosity takes no module field
+        config = TrainConfig.from_preset(
+            method=method, setting=args.setting, seed=seed, total_timesteps=args.timesteps, logdir=args.logdir
+        )
         runs.append(train(config))
 
 print(f"\nsuccess ratio over training episodes ({args.setting}, {args.timesteps:,} steps):")

@@ -14,8 +14,11 @@ parser.add_argument("--timesteps", type=int, default=20_000)
 parser.add_argument("--logdir", default="runs")
 args = parser.parse_args()
 
-# Every other field keeps the paper's value (see TrainConfig's docstring); n_envs=8 suits a laptop.
-config = TrainConfig(method=args.method, setting=args.setting, total_timesteps=args.timesteps, logdir=args.logdir)
+# Every other field is train's default: --preset search over TrainConfig's fields (TrainConfig(...) alone is
+# --preset base, the paper's agent with the reward remedies); n_envs=8 suits a laptop.
+config = TrainConfig.from_preset(
+    method=args.method, setting=args.setting, total_timesteps=args.timesteps, logdir=args.logdir
+)
 run_dir = train(config)
 
 training = summarize_episodes(run_dir / "episodes.csv")

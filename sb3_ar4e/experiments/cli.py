@@ -17,7 +17,7 @@ from sb3_ar4e.experiments.config import ConfigMismatchError, TrainConfig
 from sb3_ar4e.experiments.evaluate import evaluate_run
 from sb3_ar4e.experiments.fields import ALGORITHMS, METHODS, TASKS, canonical_loss_row
 from sb3_ar4e.experiments.plotting import PLOT_KINDS, plot_runs
-from sb3_ar4e.experiments.presets import PRESETS, TIED_FIELDS, preset_values
+from sb3_ar4e.experiments.presets import DEFAULT_PRESET, PRESETS, default_preset, with_preset
 from sb3_ar4e.experiments.progress import PROGRESS_MODES
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths, read_run_config
 from sb3_ar4e.experiments.signals import sigterm_as_interrupt
@@ -109,11 +109,13 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     what.add_argument(
         "--preset",
         choices=sorted(PRESETS),
-        help="start from a named set of values: paper = the paper's exact setup; sil = the self-imitation "
-        "learner that reached the goal on dense; search = sil with the settings that found a goal far from the "
-        "start most often (very sparse, a maze; see README); --set and the options above still apply on top; "
-        "a dict given with --set (env_kwargs) adds its keys to the preset's, and another episodic_novelty "
-        "drops the preset's novelty_kwargs",
+        help=f"start from a named set of values (default: {DEFAULT_PRESET} for a new recurrent_a2c run, base for "
+        "another --algo; a resumed run keeps its own): search = the learner that found a goal far from the start "
+        "most often (very sparse, a maze; see README); sil = the self-imitation learner that reached the goal on "
+        "dense; base = TrainConfig's field defaults (the reward remedies, no self-imitation); paper = the "
+        "paper's exact setup; --set and the options above still apply on top; a dict given with --set "
+        "(env_kwargs) adds its keys to the preset's, and another episodic_novelty drops the preset's "
+        "novelty_kwargs",
     )
     how.add_argument(
         "--set",
@@ -126,27 +128,22 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def config_overrides(args: argparse.Namespace) -> dict[str, Any]:
-    """The TrainConfig fields given on the command line, over the preset's where ``--preset`` is given (a dict
-    field adds its keys to the preset's dict; a field the user sets drops the preset's settings tied to it, see
-    :data:`~sb3_ar4e.experiments.presets.TIED_FIELDS`).
+def config_overrides(args: argparse.Namespace, new_run: bool = False) -> dict[str, Any]:
+    """The TrainConfig fields given on the command line, over the preset's where ``--preset`` is given, or for
+    a new run the default preset (a dict field adds its keys to the preset's dict; a field the user sets drops
+    the preset's settings tied to it, see :data:`~sb3_ar4e.experiments.presets.TIED_FIELDS`).
 
     :param args: parsed arguments of a parser with :func:`add_train_arguments`
+    :param new_run: whether they start a run, which then starts from
+        :func:`~sb3_ar4e.experiments.presets.default_preset` where no ``--preset`` is given
     """
     fields = {f.name for f in dataclasses.fields(TrainConfig)}
     given = {name: value for name, value in vars(args).items() if name in fields and value is not None}
     given.update(dict(args.set))
-    if getattr(args, "preset", None):
-        values = preset_values(args.preset, given.get("method", DEFAULTS.method))
-        for tied, field in TIED_FIELDS.items():
-            if field in given and given[field] != values.get(field):
-                values.pop(tied, None)  # the preset's reachability settings do not fit another factor
-        for name, value in given.items():
-            if isinstance(value, dict) and isinstance(values.get(name), dict):
-                value = {**values[name], **value}  # adds to the preset's keys: the maze keeps living_reward 0
-            values[name] = value
-        given = values
-    return given
+    preset = getattr(args, "preset", None)
+    if preset is None and new_run:
+        preset = default_preset(given.get("algo", DEFAULTS.algo))
+    return with_preset(preset, given) if preset else given
 
 
 def run_train(args: argparse.Namespace) -> int:
@@ -155,7 +152,7 @@ def run_train(args: argparse.Namespace) -> int:
     :param args: its parsed arguments
     :return: the exit status
     """
-    overrides = config_overrides(args)
+    overrides = config_overrides(args, new_run=not args.resume)
     if args.resume:
         base = read_run_config(args.resume).to_dict()
         config = TrainConfig.from_dict({**base, **overrides})

@@ -23,7 +23,7 @@ from sb3_ar4e.experiments.fields import (
     canonical_loss_row,
 )
 from sb3_ar4e.experiments.labels import run_label
-from sb3_ar4e.experiments.presets import ADDED_FIELDS
+from sb3_ar4e.experiments.presets import ADDED_FIELDS, default_preset, with_preset
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
 #: reference implementation (beta 0.2, eta 0.01).
@@ -60,6 +60,8 @@ class TrainConfig:
     measured best here (docs/results.md: the paper's reward taught the agent to turn in place):
     ``normalize_features="reward"``, ``normalize_reward="action"`` with eta 0.01, ``episodic_novelty="frame"``,
     ``timeout_as_terminal=True`` and ``adam_eps=1e-8``. :data:`PRESETS` ``"paper"`` restores the paper's values.
+    These field defaults are the ``base`` preset; ``train`` starts a new RecurrentA2C run from ``search`` over
+    them (:meth:`from_preset`), the learner that reached a sparse goal most often here.
 
     :param method: ``"ar4e"``, ``"icm"`` or ``"none"`` (no curiosity: the paper's A3C row)
     :param setting: MyWayHome reward setting, ``"dense"``, ``"sparse"`` or ``"very_sparse"``
@@ -329,6 +331,19 @@ class TrainConfig:
     def to_dict(self) -> dict[str, Any]:
         """:return: the fields as a JSON-ready dict"""
         return dataclasses.asdict(self)
+
+    @classmethod
+    def from_preset(cls, preset: str | None = None, **fields: Any) -> TrainConfig:
+        """A config of ``fields`` over a preset's values, as ``train`` builds a new run's: ``TrainConfig(...)``
+        itself holds the field defaults (the ``base`` preset).
+
+        :param preset: a name in :data:`~sb3_ar4e.experiments.presets.PRESETS`; None:
+            :func:`~sb3_ar4e.experiments.presets.default_preset` of the run's algorithm (``search`` for RecurrentA2C)
+        :param fields: TrainConfig fields; a dict field adds its keys to the preset's
+        :raises ValueError: on an unknown preset or a bad value
+        """
+        name = preset if preset is not None else default_preset(fields.get("algo", cls.algo))
+        return cls.from_dict(with_preset(name, fields))
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> TrainConfig:

@@ -106,6 +106,45 @@ def test_preset_settings_of_a_factor_are_dropped_with_the_factor():
     assert config_overrides(args)["novelty_kwargs"] == {"updates": 2, "learning_rate": 1e-3}  # the same factor
 
 
+@pytest.mark.parametrize(
+    ("argv", "preset", "method"),
+    [
+        ([], "search", "ar4e"),
+        (["--method", "none"], "search", "none"),
+        (["--algo", "ppo"], "base", "ar4e"),  # self-imitation is RecurrentA2C's
+        (["--preset", "base"], "base", "ar4e"),
+        (["--preset", "sil", "--method", "icm"], "sil", "icm"),
+    ],
+)
+def test_a_new_run_starts_from_the_default_preset(argv, preset, method):
+    from sb3_ar4e.experiments import TrainConfig
+    from sb3_ar4e.experiments.cli import build_parser, config_overrides
+    from sb3_ar4e.experiments.presets import preset_values
+
+    args = build_parser().parse_args(["train", *argv])
+    config = TrainConfig.from_dict(config_overrides(args, new_run=True)).resolved()
+    expected = TrainConfig.from_dict({**preset_values(preset, method), **config_overrides(args)}).resolved()
+    assert config == expected
+    assert (config.sil_updates, config.episodic_novelty) == {
+        "search": (2, "reachability" if method != "none" else "frame"),
+        "sil": (2, "frame"),
+        "base": (0, "frame"),
+    }[preset]
+
+
+def test_a_resumed_run_keeps_its_own_values(capsys, tmp_path):
+    from sb3_ar4e.experiments.run_dir import read_run_config
+
+    args = ["--method", "none", "--n-envs", "2", "--logdir", str(tmp_path), "--device", "cpu", "--progress", "none"]
+    args += ["--set", 'env_kwargs={"episode_timeout": 80}']
+    assert run_cli(capsys, "train", *args, "--preset", "base", "--timesteps", "40")[0] == 0
+    run_dir = tmp_path / "none-dense-s0"
+    # a default preset applied to the resume would differ from the run's config, which train refuses
+    status, out, err = run_cli(capsys, "train", "--resume", str(run_dir), "--timesteps", "80", "--progress", "none")
+    assert status == 0, err
+    assert f"Resuming {run_dir}" in out and read_run_config(run_dir).sil_updates == 0
+
+
 KEPT_RUNS = Path(__file__).parents[2] / "docs" / "results" / "remedies"
 # where a run is kept and how long it runs, not what it trains
 _NOT_TRAINING = {"logdir", "name", "total_timesteps", "checkpoint_freq", "progress", "device"}

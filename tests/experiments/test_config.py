@@ -109,7 +109,7 @@ def test_the_paper_preset_restores_the_papers_values_and_leaves_a_run_without_cu
     none = TrainConfig(method="none", **preset_values("paper", "none"))  # no module field for method none
     assert none.learning_rate == 1e-4
     assert set(PRESETS["paper"]) >= set(preset_values("paper", "none"))
-    with pytest.raises(ValueError, match="valid: paper, sil, search"):
+    with pytest.raises(ValueError, match="valid: paper, sil, search, base"):
         preset_values("fast")
 
 
@@ -122,6 +122,27 @@ def test_the_sil_preset_is_the_dense_learner_and_a_run_without_curiosity_imitate
     assert not TrainConfig(**preset_values("sil")).timeout_as_terminal
     none = TrainConfig(method="none", **preset_values("sil", "none"))
     assert (none.sil_updates, none.sil_reward) == (2, "total")  # the docs' no-curiosity rows
+
+
+def test_from_preset_builds_what_train_starts_a_new_run_from():
+    from sb3_ar4e.experiments.presets import preset_values
+
+    ar4e = TrainConfig.from_preset(setting="very_sparse", seed=1)
+    assert ar4e == TrainConfig(setting="very_sparse", seed=1, **preset_values("search"))
+    assert (ar4e.episodic_novelty, ar4e.sil_replay, ar4e.env_kwargs) == (
+        "reachability",
+        "rewarded",
+        {"living_reward": 0},
+    )
+    none = TrainConfig.from_preset(method="none")
+    assert (none.gamma, none.sil_updates, none.curiosity_epochs) == (0.999, 2, 1)  # no module field, r_e at 0.999
+    assert TrainConfig.from_preset(algo="ppo") == TrainConfig(algo="ppo")  # self-imitation is RecurrentA2C's
+    assert TrainConfig.from_preset("base") == TrainConfig()
+    maze = TrainConfig.from_preset(task="maze", env_kwargs={"size": [2, 3]})
+    assert maze.env_kwargs == {"living_reward": 0, "size": [2, 3]}  # adds to the preset's keys
+    assert TrainConfig.from_preset(episodic_novelty="position").novelty_kwargs == {}  # reachability's settings go
+    with pytest.raises(ValueError, match="unknown preset 'fast'"):
+        TrainConfig.from_preset("fast")
 
 
 def test_a_config_saved_before_the_remedy_fields_reads_back_as_it_was_trained(tmp_path):

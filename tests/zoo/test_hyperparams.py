@@ -1,4 +1,5 @@
-"""The shipped hyper-parameter files hold the CLI's values, so a zoo run trains what `sb3_ar4e train` trains."""
+"""The shipped hyper-parameter files hold the CLI's field defaults (`train --preset base`), so a zoo run trains what
+that trains."""
 
 from __future__ import annotations
 

@@ -13,6 +13,7 @@ from sb3_ar4e.experiments.cli import _assignment, config_overrides
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.fields import ALGORITHMS, DEFAULT_LOSSES, METHODS
 from sb3_ar4e.experiments.plotting import PLOT_KINDS
+from sb3_ar4e.experiments.presets import DEFAULT_PRESET, PRESETS
 from sb3_ar4e.experiments.study.grid import build_grid, parse_list, parse_seeds
 from sb3_ar4e.experiments.study.spec import DEFAULT_REPORT_INTERVAL, StudyError, StudyPaths, StudySpec, read_spec
 
@@ -38,6 +39,7 @@ _GRID_OPTIONS = (
     "algo",
     "device",
     "checkpoint_freq",
+    "preset",
     "set",
     "cpus_per_trial",
     "gpus_per_trial",
@@ -95,6 +97,12 @@ def add_study_parser(commands: Any) -> argparse.ArgumentParser:
         help=f"env steps between checkpoints (default: {TrainConfig.checkpoint_freq})",
     )
     train.add_argument(
+        "--preset",
+        choices=sorted(PRESETS),
+        help=f"every cell starts from this preset, as train's --preset, for its own method (default: "
+        f"{DEFAULT_PRESET} with recurrent_a2c, base with another --algo)",
+    )
+    train.add_argument(
         "--set",
         type=_assignment,
         action="append",
@@ -143,12 +151,20 @@ def spec_from_args(args: argparse.Namespace) -> StudySpec:
     :param args: parsed ``study`` options
     :raises ValueError: on a bad value, naming the cell it breaks
     """
-    base = TrainConfig.from_dict(config_overrides(argparse.Namespace(**{**vars(args), "set": args.set or []})))
+    methods = parse_list(args.methods or ",".join(METHODS))
+    # each method from its own preset values: a run without curiosity takes no module field (preset_values)
+    bases = {}
+    for method in methods:
+        options = argparse.Namespace(**{**vars(args), "set": args.set or [], "method": method})
+        try:
+            bases[method] = TrainConfig.from_dict(config_overrides(options, new_run=True))
+        except ValueError as error:
+            raise ValueError(f"the cells of method {method}: {error}") from error
     configs = build_grid(
-        parse_list(args.methods or ",".join(METHODS)),
+        methods,
         parse_list(args.settings or ",".join(SETTINGS)),
         parse_seeds(args.seeds or "0,1,2"),
-        base,
+        bases,
         parse_list(args.loss_rows or DEFAULT_LOSSES),
     )
     given = {name: getattr(args, name) for name in ("cpus_per_trial", "max_concurrent", "report_interval", "window")}

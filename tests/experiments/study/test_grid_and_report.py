@@ -155,7 +155,7 @@ def test_study_help_and_dry_run(capsys, tmp_path):
     assert status == 0 and "18 trials, 9 steps" in out and "very_sparse-s1" in out
     assert not (tmp_path / "study.json").exists()
     status, _, err = run_cli(capsys, "study", "--out", str(tmp_path), "--methods", "none", "--set", "eta=1")
-    assert status == 2 and "cell none/dense/seed 0" in err
+    assert status == 2 and "the cells of method none: eta and beta" in err
 
 
 def test_bundle_rebuilds_a_run_on_a_node_without_its_directory(tmp_path):

@@ -1,5 +1,6 @@
 # RecurrentA2C with AR4E curiosity on the MyWayHome settings and the maze: the values of
-# `python -m sb3_ar4e train --method ar4e --algo recurrent_a2c` (the paper's A3C values where it has them).
+# `python -m sb3_ar4e train --method ar4e --algo recurrent_a2c --preset base` (the paper's A3C values where it has them;
+# train's default --preset search adds self-imitation and the reachability factor, which this file does not set).
 #   python -m sb3_ar4e.zoo train --algo recurrent_a2c --curiosity ar4e --env sb3_ar4e/MyWayHome-Sparse-v0
 sb3_ar4e/MyWayHome-Dense-v0: &defaults
   policy: CnnLstmPolicy

@@ -1,5 +1,6 @@
 # RecurrentA2C with no curiosity (the paper's A3C row) on the MyWayHome settings and the maze: the values of
-# `python -m sb3_ar4e train --method none --algo recurrent_a2c` (the paper's A3C values where it has them).
+# `python -m sb3_ar4e train --method none --algo recurrent_a2c --preset base` (the paper's A3C values where it has them;
+# train's default --preset search adds self-imitation and discounts r_e at 0.999, which this file does not set).
 #   python -m sb3_ar4e.zoo train --algo recurrent_a2c --curiosity none --env sb3_ar4e/MyWayHome-Sparse-v0
 sb3_ar4e/MyWayHome-Dense-v0: &defaults
   policy: CnnLstmPolicy
