@@ -238,7 +238,8 @@ def build_parser() -> argparse.ArgumentParser:
     train_parser = commands.add_parser(
         "train",
         help="train one run and write its run directory",
-        description="Train one run (method x setting x seed) with the paper's defaults except the budget.\n"
+        description="Train one run (method x setting x seed). A new run starts from --preset search, the learner "
+        "that reached sparse goals here; --preset paper gives the paper's exact setup.\n"
         "Checkpoints every --checkpoint-freq steps, at the end and on Ctrl-C or SIGTERM; --resume continues one.",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
