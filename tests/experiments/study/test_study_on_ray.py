@@ -4,6 +4,7 @@ while the others finish."""
 
 from __future__ import annotations
 
+import csv
 import json
 import signal
 from collections.abc import Iterator
@@ -16,6 +17,8 @@ ray = pytest.importorskip("ray")
 from sb3_ar4e.experiments import TrainConfig, read_episodes  # noqa: E402 - after the skip
 from sb3_ar4e.experiments.checkpoints import MODEL_FILE, MODULE_FILE, read_checkpoint_state  # noqa: E402
 from sb3_ar4e.experiments.cli import main  # noqa: E402
+from sb3_ar4e.experiments.labels import distinguishing_labels  # noqa: E402
+from sb3_ar4e.experiments.run_dir import read_run_config  # noqa: E402
 from sb3_ar4e.experiments.signals import handlers_restored  # noqa: E402
 from sb3_ar4e.experiments.study import StudySpec, read_outcomes, run_study, write_report  # noqa: E402
 from tests.experiments.conftest import SHORT_EPISODES, run_cli  # noqa: E402
@@ -70,7 +73,11 @@ def test_grid_completes_and_writes_the_report(finished_study):
     report = study / "report"
     assert (report / "curves.png").stat().st_size > 10_000
     rows = (report / "success.csv").read_text().splitlines()
-    assert [row.split(",")[:3] for row in rows[1:]] == [["AR4E", "dense", "2"], ["A2C (no curiosity)", "dense", "2"]]
+    # each cell is named by its config's label; the cells start from train's default preset for their method
+    labels = distinguishing_labels([read_run_config(study / "runs" / name) for name in names])
+    assert labels[0].startswith("AR4E (") and "episodic_novelty=reachability" in labels[0]
+    assert list(csv.reader(rows[1:]))[0][:3] == [labels[0], "dense", "2"]
+    assert list(csv.reader(rows[1:]))[1][:3] == [labels[1], "dense", "2"]
     assert all(f"| {name} | finished | 120 / 120 | 4 |" in (report / "success.md").read_text() for name in names)
 
 
