@@ -157,9 +157,10 @@ def spec_from_args(args: argparse.Namespace) -> StudySpec:
     for method in methods:
         options = argparse.Namespace(**{**vars(args), "set": args.set or [], "method": method})
         try:
-            bases[method] = TrainConfig.from_dict(config_overrides(options, new_run=True))
+            base = TrainConfig.from_dict(config_overrides(options, new_run=True))
         except ValueError as error:
             raise ValueError(f"the cells of method {method}: {error}") from error
+        bases[base.method] = base  # as build_grid spells it: --methods AR4E is ar4e
     configs = build_grid(
         methods,
         parse_list(args.settings or ",".join(SETTINGS)),

@@ -50,6 +50,24 @@ def test_grid_names_the_cell_a_value_breaks():
         build_grid(["ar4e"], ["dense"], [])
 
 
+def test_grid_takes_one_base_per_method():
+    bases = {"ar4e": TrainConfig(eta=1.0), "none": TrainConfig(method="none", learning_rate=7e-4)}
+    ar4e, none = build_grid(["ar4e", "none"], ["dense"], [0], bases)
+    assert (ar4e.eta, ar4e.learning_rate) == (1.0, 1e-4) and (none.eta, none.learning_rate) == (None, 7e-4)
+    with pytest.raises(ValueError, match="no base config for method 'icm'"):
+        build_grid(["icm"], ["dense"], [0], bases)
+
+
+def test_study_cells_start_from_their_methods_preset_values(capsys, tmp_path):
+    from sb3_ar4e.experiments.cli import build_parser
+    from sb3_ar4e.experiments.study.cli import spec_from_args
+
+    argv = ["study", "--out", str(tmp_path), "--methods", "AR4E,none", "--settings", "dense", "--seeds", "0"]
+    ar4e, none = spec_from_args(build_parser().parse_args(argv)).configs
+    assert (ar4e.method, ar4e.episodic_novelty, ar4e.gamma) == ("ar4e", "reachability", 0.99)
+    assert (none.method, none.sil_updates, none.gamma) == ("none", 2, 0.999)  # no module field, r_e at 0.999
+
+
 def test_parse_seeds_takes_lists_and_ranges():
     assert parse_seeds("0,1, 2") == [0, 1, 2]
     assert parse_seeds("3-5,9") == [3, 4, 5, 9]
