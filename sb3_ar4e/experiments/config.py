@@ -23,7 +23,7 @@ from sb3_ar4e.experiments.fields import (
     canonical_loss_row,
 )
 from sb3_ar4e.experiments.labels import run_label
-from sb3_ar4e.experiments.presets import ADDED_FIELDS, default_preset, with_preset
+from sb3_ar4e.experiments.presets import ADDED_FIELDS, PRESETS, TIED_FIELDS, default_preset, with_preset
 
 #: The paper's curiosity values per method: AR4E (V.B: beta 0.4, eta 10; eta 1 when fine-tuning) and ICM's
 #: reference implementation (beta 0.2, eta 0.01).
@@ -305,7 +305,8 @@ class TrainConfig:
 
     def label(self, hyperparameters: Iterable[str] | None = None) -> str:
         """The name of this run's method in plots, e.g. ``AR4E``, ``ICM``, ``A2C (no curiosity)``, followed by
-        the hyper-parameters it changes from the defaults, e.g. ``AR4E (eta=1)``.
+        the preset it holds (:meth:`nearest_preset`, unless ``base``) and the hyper-parameters it changes from
+        that preset's values: ``AR4E (eta=1)``, ``AR4E (search)``, ``AR4E (search, eta=0.05)``.
 
         :param hyperparameters: name only these of the changed hyper-parameters (None: all of them);
             :func:`~sb3_ar4e.experiments.labels.distinguishing_labels` passes the ones that differ among the runs
@@ -314,19 +315,39 @@ class TrainConfig:
         """
         return run_label(self, hyperparameters)
 
-    def changed_hyperparameters(self) -> dict[str, Any]:
-        """The learning settings this run sets away from the defaults (so runs that differ in them are never
-        averaged as seeds of one curve).
+    def changed_hyperparameters(self, preset: str = "base") -> dict[str, Any]:
+        """The learning settings this run sets away from a preset's values for its method (so runs that differ
+        in them are never averaged as seeds of one curve).
 
+        :param preset: a name in :data:`~sb3_ar4e.experiments.presets.PRESETS`; ``base``: the field defaults
         :return: field name -> this run's value, for fields other than the method, setting, algorithm, seed,
             budget, the variants :meth:`label` already names and bookkeeping
         """
-        this, default = self.resolved(), TrainConfig(method=self.method, init_from=self.init_from).resolved()
+        this, given = self.resolved(), {"method": self.method, "init_from": self.init_from}
+        reference = TrainConfig.from_preset(preset, **given)
+        # a preset's field tied to another this run changes is the one `train` would have built (none of it)
+        leaders = {field: getattr(self, field) for field in TIED_FIELDS.values()}
+        tied = TrainConfig.from_preset(preset, **given, **leaders)
+        reference = dataclasses.replace(reference, **{name: getattr(tied, name) for name in TIED_FIELDS}).resolved()
         skip = set(LABELLED_FIELDS) | RESUMABLE_FIELDS
         if not self.curiosity:
             skip |= CURIOSITY_FIELDS
         names = [f.name for f in dataclasses.fields(self) if f.name not in skip]
-        return {name: getattr(this, name) for name in names if getattr(this, name) != getattr(default, name)}
+        return {name: getattr(this, name) for name in names if getattr(this, name) != getattr(reference, name)}
+
+    def nearest_preset(self) -> str:
+        """The preset whose values this run changes the fewest of, which its label names: a run saved before
+        the presets existed, or built field by field, is named by what it holds, not by how it was made.
+
+        :return: a name in :data:`~sb3_ar4e.experiments.presets.PRESETS`; ``base`` (the field defaults) on a tie
+        """
+        counts = {}
+        for name in sorted(PRESETS, key=lambda name: name != "base"):  # base first: min() keeps a tie's first
+            try:
+                counts[name] = len(self.changed_hyperparameters(name))
+            except ValueError:  # a preset this method cannot take (paper's shared phi is AR4E's)
+                continue
+        return min(counts, key=counts.__getitem__)
 
     def to_dict(self) -> dict[str, Any]:
         """:return: the fields as a JSON-ready dict"""

@@ -1,4 +1,5 @@
-"""The names of runs in plots and reports: the method, its variants, and the hyper-parameters a run changes."""
+"""The names of runs in plots and reports: the method, its variants, the preset a run holds and the
+hyper-parameters it changes from that preset."""
 
 from __future__ import annotations
 
@@ -16,11 +17,12 @@ def _short(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else json.dumps(value) if isinstance(value, dict) else str(value)
 
 
-def run_label(config: TrainConfig, hyperparameters: Iterable[str] | None = None) -> str:
+def run_label(config: TrainConfig, hyperparameters: Iterable[str] | None = None, name_preset: bool = True) -> str:
     """The label of :meth:`TrainConfig.label <sb3_ar4e.experiments.config.TrainConfig.label>`.
 
     :param config: the run's config
-    :param hyperparameters: name only these of the changed hyper-parameters (None: all of them)
+    :param hyperparameters: name only these of the hyper-parameters changed from its preset (None: all of them)
+    :param name_preset: name the preset the run holds (never ``base``, the field defaults)
     :return: a label shared by the runs that differ only in seed
     """
     algo = {"recurrent_a2c": "A2C", "a2c": "A2C-FF", "ppo": "PPO", "recurrent_ppo": "PPO"}[config.algo]
@@ -33,22 +35,26 @@ def run_label(config: TrainConfig, hyperparameters: Iterable[str] | None = None)
         label += ", r_i only"
     if config.init_from:
         label += ", fine-tuned"
-    changed = config.changed_hyperparameters()
+    preset = config.nearest_preset()
+    changed = config.changed_hyperparameters(preset)
     if hyperparameters is not None:
         changed = {name: value for name, value in changed.items() if name in set(hyperparameters)}
-    if changed:
-        label += " (" + ", ".join(f"{name}={_short(value)}" for name, value in changed.items()) + ")"
-    return label
+    settings = [preset] if name_preset and preset != "base" else []
+    settings += [f"{name}={_short(value)}" for name, value in changed.items()]
+    return label + f" ({', '.join(settings)})" if settings else label
 
 
 def distinguishing_labels(configs: Sequence[TrainConfig]) -> list[str]:
     """Labels for runs shown together: each names only the hyper-parameters whose values differ among these
-    runs, so a study whose runs all share ``n_envs=2`` reads ``AR4E``, while two learning rates stay apart.
+    runs, and the preset only where the runs hold more than one, so a study whose runs all share ``n_envs=2``
+    reads ``AR4E``, while two learning rates stay apart.
 
     :param configs: the runs' configs
     :return: one label per config
     """
     resolved = [config.resolved() for config in configs]
-    names = {name for config in configs for name in config.changed_hyperparameters()}
+    presets = [config.nearest_preset() for config in configs]
+    changes = [config.changed_hyperparameters(preset) for config, preset in zip(configs, presets, strict=True)]
+    names = {name for changed in changes for name in changed}
     varying = {name for name in names if len({json.dumps(getattr(c, name), sort_keys=True) for c in resolved}) > 1}
-    return [config.label(varying) for config in configs]
+    return [run_label(config, varying, name_preset=len(set(presets)) > 1) for config in configs]

@@ -107,7 +107,7 @@ def default_preset(algo: str = "recurrent_a2c") -> str:
 
 def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
     """The fields a preset sets, for a run of ``method`` (a run without curiosity takes no module field,
-    self-imitates its one reward and discounts it at the preset's ``extrinsic_gamma``).
+    self-imitates its one reward and discounts it at the preset's ``extrinsic_gamma``; only AR4E shares phi).
 
     :param name: one of :data:`PRESETS`
     :param method: the run's method
@@ -116,7 +116,10 @@ def preset_values(name: str, method: str = "ar4e") -> dict[str, Any]:
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; valid: {', '.join(PRESETS)}")
     values = dict(PRESETS[name])
-    if canonical_choice(method, METHODS, "method") == "none":
+    method = canonical_choice(method, METHODS, "method")
+    if method != "ar4e":  # phi is AR4E's forward model's: ICM's baseline (Pathak et al.) has its own policy CNN
+        values.pop("share_features", None)
+    if method == "none":
         if "extrinsic_gamma" in values:  # its one reward is r_e, discounted as the curious run discounts r_e
             values["gamma"] = values["extrinsic_gamma"]
         values = {key: value for key, value in values.items() if key not in _CURIOSITY_ONLY}

@@ -81,6 +81,7 @@ def test_train_names_the_maze_not_a_reward_setting(capsys, tmp_path):
 
 
 def test_preset_paper_sets_the_papers_values_under_the_options_given(tmp_path):
+    from sb3_ar4e.experiments import TrainConfig
     from sb3_ar4e.experiments.cli import build_parser, config_overrides
 
     args = build_parser().parse_args(["train", "--preset", "paper", "--set", "learning_rate=7e-4"])
@@ -88,6 +89,11 @@ def test_preset_paper_sets_the_papers_values_under_the_options_given(tmp_path):
     assert overrides["curiosity_learning_rate"] == 1e-4 and overrides["learning_rate"] == 7e-4
     args = build_parser().parse_args(["train", "--preset", "paper", "--method", "none"])
     assert "curiosity_learning_rate" not in config_overrides(args)
+    # the paper's ICM row keeps its own policy CNN: phi is AR4E's forward model's
+    icm = TrainConfig.from_dict(
+        config_overrides(build_parser().parse_args(["train", "--preset", "paper", "--method", "icm"]))
+    )
+    assert icm.curiosity_learning_rate == 1e-4 and not icm.share_features
     args = build_parser().parse_args(["train", "--preset", "search", "--set", 'env_kwargs={"living_reward": -1e-4}'])
     assert config_overrides(args)["env_kwargs"] == {"living_reward": -1e-4}  # a key given wins over the preset's
 

@@ -91,6 +91,35 @@ def test_label_names_changed_hyperparameters_so_curves_never_merge_them():
     )
 
 
+def test_label_names_the_preset_a_run_holds_and_what_it_changes_from_it():
+    search = TrainConfig.from_preset("search", method="ar4e")
+    assert search.nearest_preset() == "search" and search.label() == "AR4E (search)"
+    assert TrainConfig.from_preset("search", method="ar4e", eta=0.05).label() == "AR4E (search, eta=0.05)"
+    assert TrainConfig.from_preset("search", method="none").label() == "A2C (no curiosity) (search)"
+    assert TrainConfig.from_preset("paper", method="icm").label() == "ICM (paper)"
+    # a run built field by field is named by what it holds; the field defaults on a tie
+    assert TrainConfig(method="ar4e", **preset_values("sil")).label() == "AR4E (sil)"
+    assert TrainConfig(method="ar4e", learning_rate=7e-4).label() == "AR4E (learning_rate=0.0007)"
+    # a factor other than the preset's takes none of its settings, as `train` builds it
+    position = TrainConfig.from_preset("search", method="ar4e", episodic_novelty="position")
+    assert position.novelty_kwargs == {} and position.label() == "AR4E (search, episodic_novelty=position)"
+    # the maze's env_kwargs add to the preset's living_reward, and are named
+    maze = TrainConfig.from_preset("search", task="maze", env_kwargs={"size": [2, 3]})
+    assert maze.label() == 'AR4E (search, env_kwargs={"living_reward": 0, "size": [2, 3]})'
+
+
+def test_distinguishing_labels_name_the_preset_only_where_the_runs_hold_several():
+    search = [TrainConfig.from_preset("search", method=method) for method in ("ar4e", "none")]
+    assert distinguishing_labels(search) == ["AR4E", "A2C (no curiosity)"]
+    mixed = [*search, TrainConfig(method="ar4e"), TrainConfig.from_preset("search", method="ar4e", eta=0.05)]
+    assert distinguishing_labels(mixed) == [
+        "AR4E (search)",
+        "A2C (no curiosity) (search)",
+        "AR4E",
+        "AR4E (search, eta=0.05)",
+    ]
+
+
 def test_distinguishing_labels_name_only_what_differs_among_the_runs():
     shared = {"n_envs": 2, "env_kwargs": {"episode_timeout": 120}}
     configs = [TrainConfig(method="ar4e", **shared), TrainConfig(method="ar4e", eta=1.0, **shared)]
