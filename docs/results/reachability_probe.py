@@ -1,0 +1,144 @@
+"""Does the reachability factor pay covering ground, or only moving? A frozen reachability network (a run's
+checkpoint, or one trained here on a uniform random policy's frames) scores whole episodes of several policies
+on the same setting: a run's own agent, a second agent, uniform random, forward-biased random (1/2 forward,
+1/4 each turn) and always turning left. For each: the factor per step, map cells per episode, action shares.
+
+    python docs/results/reachability_probe.py --novelty RUN[:STEP] --agent RUN[:STEP] [--second-agent RUN[:STEP]]
+    python docs/results/reachability_probe.py --novelty random:40000 --agent RUN    # a network trained here
+
+RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. The network does not train while it
+scores (updates=0), so every policy meets the same one; each env starts a fresh episodic memory per episode.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import torch as th
+
+from sb3_ar4e.curiosity.reachability import EpisodicReachability
+from sb3_ar4e.experiments.builders import make_env
+from sb3_ar4e.experiments.checkpoints import checkpoint_name, load_checkpoint, resolve_checkpoint
+from sb3_ar4e.experiments.coverage import DEFAULT_CELL_SIZE
+from sb3_ar4e.experiments.run_dir import read_run_config
+
+Policy = Callable[[np.ndarray, object, np.ndarray], tuple[np.ndarray, object]]
+
+
+def checkpoint_of(spec: str) -> tuple[Path, Path]:
+    """:return: (run directory, checkpoint folder) of ``RUN`` or ``RUN:STEP``"""
+    run, _, step = spec.partition(":")
+    return Path(run), resolve_checkpoint(Path(run) / "checkpoints" / checkpoint_name(int(step)) if step else run)
+
+
+def agent_policy(spec: str) -> Policy:
+    """The sampled actions of a run's checkpointed agent, its LSTM state carried."""
+    run, folder = checkpoint_of(spec)
+    model, _ = load_checkpoint(folder, read_run_config(run), None, None, restore_rng=False)
+    return lambda obs, state, starts: model.predict(obs, state=state, episode_start=starts, deterministic=False)
+
+
+def random_policy(probabilities: list[float], rng: np.random.Generator, n_envs: int) -> Policy:
+    """Actions drawn independently with these probabilities (in the env's action order)."""
+    p = np.asarray(probabilities, dtype=float) / np.sum(probabilities)
+    return lambda obs, state, starts: (rng.choice(len(p), size=n_envs, p=p), None)
+
+
+def step_factor(novelty: EpisodicReachability, venv, actions: np.ndarray):  # noqa: ANN001, ANN201
+    """Step the envs and score s_t+1 (the terminal frame at an episode's end)."""
+    obs, _, dones, infos = venv.step(actions)
+    frames = np.stack([info["terminal_observation"] if d else o for o, d, info in zip(obs, dones, infos, strict=True)])
+    return obs, dones, infos, novelty.factor(novelty.codes(None, frames), np.flatnonzero(dones))
+
+
+def trained_on_random(venv, steps: int, n_actions: int, seed: int) -> EpisodicReachability:  # noqa: ANN001
+    """A network trained as ``--preset search`` trains it (4 updates per 20 steps at 1e-3), on uniform actions."""
+    novelty = EpisodicReachability(updates=4, learning_rate=1e-3, seed=seed)
+    rng = np.random.default_rng(seed)
+    venv.reset()
+    for _ in range(steps // venv.num_envs):
+        step_factor(novelty, venv, rng.integers(n_actions, size=venv.num_envs))
+    statistics = novelty.pop_statistics()
+    print(f"trained on random actions: {novelty.n_updates} updates, pair accuracy {statistics.get('accuracy', 0):.2f}")
+    return novelty
+
+
+def score(novelty: EpisodicReachability, venv, policy: Policy, episodes_per_env: int) -> dict[str, float]:  # noqa: ANN001
+    """Factor per step, cells per episode and action shares over ``episodes_per_env`` episodes of each env."""
+    n_envs = venv.num_envs
+    obs, state, starts = venv.reset(), None, np.ones(n_envs, dtype=bool)
+    novelty.reset()
+    factor_sum, length = np.zeros(n_envs), np.zeros(n_envs, dtype=np.int64)
+    cells: list[set[tuple[int, int]]] = [set() for _ in range(n_envs)]
+    finished, totals, lengths, covered = np.zeros(n_envs, dtype=np.int64), [], [], []
+    actions_taken = np.zeros(venv.action_space.n)
+    while finished.min() < episodes_per_env:
+        actions, state = policy(obs, state, starts)
+        actions = np.asarray(actions).reshape(-1)
+        np.add.at(actions_taken, actions, 1)
+        obs, dones, infos, factors = step_factor(novelty, venv, actions)
+        factor_sum += factors
+        length += 1
+        for i, info in enumerate(infos):
+            x, y = info["position"]
+            cells[i].add((int(x // DEFAULT_CELL_SIZE), int(y // DEFAULT_CELL_SIZE)))
+            if dones[i]:
+                if finished[i] < episodes_per_env:
+                    totals.append(factor_sum[i]), lengths.append(length[i]), covered.append(len(cells[i]))
+                finished[i] += 1
+                factor_sum[i], length[i], cells[i] = 0.0, 0, set()
+        starts = dones
+    return {
+        "factor_per_step": float(np.sum(totals) / np.sum(lengths)),
+        "episode_length": float(np.mean(lengths)),
+        "cells": float(np.mean(covered)),
+        **{f"share_{i}": float(n / actions_taken.sum()) for i, n in enumerate(actions_taken)},
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--novelty", required=True, help="RUN[:STEP] whose network scores, or random:STEPS")
+    parser.add_argument("--agent", required=True, help="RUN[:STEP]: its agent, and its setting the envs'")
+    parser.add_argument("--second-agent", help="RUN[:STEP] of another agent to score on the same setting")
+    parser.add_argument("--episodes", type=int, default=1, help="episodes per env and policy (8 envs)")
+    parser.add_argument("--seed", type=int, default=4242, help="seed of the envs and the random policies")
+    args = parser.parse_args()
+    th.set_num_threads(1)
+    agent_run, _ = checkpoint_of(args.agent)
+    venv = make_env(read_run_config(agent_run), None, 8, args.seed)
+    try:
+        names = list(venv.get_attr("action_names", indices=[0])[0])
+        if args.novelty.startswith("random:"):
+            novelty = trained_on_random(venv, int(args.novelty.split(":")[1]), len(names), args.seed)
+        else:
+            novelty = EpisodicReachability()
+            novelty.set_state(th.load(checkpoint_of(args.novelty)[1] / "novelty.pt", weights_only=False))
+        novelty.updates = 0  # frozen: every policy meets the same network
+        rng = np.random.default_rng(args.seed)
+        forward = [0.5 if n == "MOVE_FORWARD" else 0.25 if n.startswith("TURN") else 0.0 for n in names]
+        policies = {"agent": agent_policy(args.agent)}
+        if args.second_agent:
+            policies["second agent"] = agent_policy(args.second_agent)
+        policies |= {
+            "uniform random": random_policy([1.0] * len(names), rng, venv.num_envs),
+            "forward-biased": random_policy(forward, rng, venv.num_envs),
+            "left only": lambda obs, state, starts: (np.full(venv.num_envs, names.index("TURN_LEFT")), None),
+        }
+        print(f"novelty {args.novelty} | agent {args.agent} | second agent {args.second_agent}")
+        print("| policy | factor per step | episode length | cells per episode | " + " | ".join(names) + " |")
+        print("|---" * (4 + len(names)) + "|")
+        for name, policy in policies.items():
+            row = score(novelty, venv, policy, args.episodes)
+            shares = " | ".join(f"{row[f'share_{i}']:.2f}" for i in range(len(names)))
+            measured = f"{row['factor_per_step']:.3f} | {row['episode_length']:.0f} | {row['cells']:.1f}"
+            print(f"| {name} | {measured} | {shares} |", flush=True)
+    finally:
+        venv.close()
+
+
+if __name__ == "__main__":
+    main()
