@@ -5,6 +5,7 @@ on the same setting: a run's own agent, a second agent, uniform random, forward-
 
     python docs/results/reachability_probe.py --novelty RUN[:STEP] --agent RUN[:STEP] [--second-agent RUN[:STEP]]
     python docs/results/reachability_probe.py --novelty random:40000 --agent RUN    # a network trained here
+    python docs/results/reachability_probe.py --novelty random:40000 --reachable-steps 13 --unreachable-steps 40 ...
 
 RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. The network does not train while it
 scores (updates=0), so every policy meets the same one; each env starts a fresh episodic memory per episode.
@@ -54,9 +55,12 @@ def step_factor(novelty: EpisodicReachability, venv, actions: np.ndarray):  # no
     return obs, dones, infos, novelty.factor(novelty.codes(None, frames), np.flatnonzero(dones))
 
 
-def trained_on_random(venv, steps: int, n_actions: int, seed: int) -> EpisodicReachability:  # noqa: ANN001
-    """A network trained as ``--preset search`` trains it (4 updates per 20 steps at 1e-3), on uniform actions."""
-    novelty = EpisodicReachability(updates=4, learning_rate=1e-3, seed=seed)
+def trained_on_random(venv, steps: int, n_actions: int, seed: int, **settings: int) -> EpisodicReachability:  # noqa: ANN001
+    """A network trained as ``--preset search`` trains it (4 updates per 20 steps at 1e-3), on uniform actions.
+
+    :param settings: further :class:`EpisodicReachability` settings (``reachable_steps``, ``unreachable_steps``)
+    """
+    novelty = EpisodicReachability(updates=4, learning_rate=1e-3, seed=seed, **settings)
     rng = np.random.default_rng(seed)
     venv.reset()
     for _ in range(steps // venv.num_envs):
@@ -106,6 +110,8 @@ def main() -> None:
     parser.add_argument("--second-agent", help="RUN[:STEP] of another agent to score on the same setting")
     parser.add_argument("--episodes", type=int, default=1, help="episodes per env and policy (8 envs)")
     parser.add_argument("--seed", type=int, default=4242, help="seed of the envs and the random policies")
+    parser.add_argument("--reachable-steps", type=int, default=5, help="k of a network trained here (random:)")
+    parser.add_argument("--unreachable-steps", type=int, default=25, help="its negatives' least gap (random:)")
     args = parser.parse_args()
     th.set_num_threads(1)
     agent_run, _ = checkpoint_of(args.agent)
@@ -113,7 +119,8 @@ def main() -> None:
     try:
         names = list(venv.get_attr("action_names", indices=[0])[0])
         if args.novelty.startswith("random:"):
-            novelty = trained_on_random(venv, int(args.novelty.split(":")[1]), len(names), args.seed)
+            gaps = {"reachable_steps": args.reachable_steps, "unreachable_steps": args.unreachable_steps}
+            novelty = trained_on_random(venv, int(args.novelty.split(":")[1]), len(names), args.seed, **gaps)
         else:
             novelty = EpisodicReachability()
             novelty.set_state(th.load(checkpoint_of(args.novelty)[1] / "novelty.pt", weights_only=False))
