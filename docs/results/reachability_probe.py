@@ -5,10 +5,13 @@ on the same setting: a run's own agent, a second agent, uniform random, forward-
 
     python docs/results/reachability_probe.py --novelty RUN[:STEP] --agent RUN[:STEP] [--second-agent RUN[:STEP]]
     python docs/results/reachability_probe.py --novelty random:40000 --agent RUN    # a network trained here
+    python docs/results/reachability_probe.py --novelty agent:40000 --agent RUN     # ... on the agent's frames
     python docs/results/reachability_probe.py --novelty random:40000 --reachable-steps 13 --unreachable-steps 40 ...
 
-RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. The network does not train while it
-scores (updates=0), so every policy meets the same one; each env starts a fresh episodic memory per episode.
+RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. ``random:STEPS`` and ``agent:STEPS``
+train a fresh network here for STEPS env steps, on uniform random actions or on the ``--agent``'s. The network
+does not train while it scores (updates=0), so every policy meets the same one; each env starts a fresh episodic
+memory per episode.
 """
 
 from __future__ import annotations
@@ -55,18 +58,19 @@ def step_factor(novelty: EpisodicReachability, venv, actions: np.ndarray):  # no
     return obs, dones, infos, novelty.factor(novelty.codes(None, frames), np.flatnonzero(dones))
 
 
-def trained_on_random(venv, steps: int, n_actions: int, seed: int, **settings: int) -> EpisodicReachability:  # noqa: ANN001
-    """A network trained as ``--preset search`` trains it (4 updates per 20 steps at 1e-3), on uniform actions.
+def trained_on(venv, policy: Policy, steps: int, seed: int, **settings: int) -> EpisodicReachability:  # noqa: ANN001
+    """A fresh network trained as ``--preset search`` trains it (4 updates per 20 steps at 1e-3) on the frames
+    of ``policy``'s episodes.
 
     :param settings: further :class:`EpisodicReachability` settings (``reachable_steps``, ``unreachable_steps``)
     """
     novelty = EpisodicReachability(updates=4, learning_rate=1e-3, seed=seed, **settings)
-    rng = np.random.default_rng(seed)
-    venv.reset()
+    obs, state, starts = venv.reset(), None, np.ones(venv.num_envs, dtype=bool)
     for _ in range(steps // venv.num_envs):
-        step_factor(novelty, venv, rng.integers(n_actions, size=venv.num_envs))
+        actions, state = policy(obs, state, starts)
+        obs, starts, _, _ = step_factor(novelty, venv, np.asarray(actions).reshape(-1))
     statistics = novelty.pop_statistics()
-    print(f"trained on random actions: {novelty.n_updates} updates, pair accuracy {statistics.get('accuracy', 0):.2f}")
+    print(f"trained here: {novelty.n_updates} updates, pair accuracy {statistics.get('accuracy', 0):.2f}")
     return novelty
 
 
@@ -105,7 +109,12 @@ def score(novelty: EpisodicReachability, venv, policy: Policy, episodes_per_env:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--novelty", required=True, help="RUN[:STEP] whose network scores, or random:STEPS")
+    parser.add_argument(
+        "--novelty",
+        required=True,
+        help="RUN[:STEP] whose network scores, or random:STEPS / agent:STEPS (trained here on uniform actions / "
+        "on the agent's)",
+    )
     parser.add_argument("--agent", required=True, help="RUN[:STEP]: its agent, and its setting the envs'")
     parser.add_argument("--second-agent", help="RUN[:STEP] of another agent to score on the same setting")
     parser.add_argument("--episodes", type=int, default=1, help="episodes per env and policy (8 envs)")
@@ -118,14 +127,17 @@ def main() -> None:
     venv = make_env(read_run_config(agent_run), None, 8, args.seed)
     try:
         names = list(venv.get_attr("action_names", indices=[0])[0])
-        if args.novelty.startswith("random:"):
+        rng = np.random.default_rng(args.seed)
+        source, _, steps = args.novelty.partition(":")
+        if source in ("random", "agent"):  # a network trained here, on uniform actions or on the agent's
             gaps = {"reachable_steps": args.reachable_steps, "unreachable_steps": args.unreachable_steps}
-            novelty = trained_on_random(venv, int(args.novelty.split(":")[1]), len(names), args.seed, **gaps)
+            teacher = random_policy([1.0] * len(names), rng, venv.num_envs) if source == "random" else None
+            teacher = teacher or agent_policy(args.agent)
+            novelty = trained_on(venv, teacher, int(steps), args.seed, **gaps)
         else:
             novelty = EpisodicReachability()
             novelty.set_state(th.load(checkpoint_of(args.novelty)[1] / "novelty.pt", weights_only=False))
         novelty.updates = 0  # frozen: every policy meets the same network
-        rng = np.random.default_rng(args.seed)
         forward = [0.5 if n == "MOVE_FORWARD" else 0.25 if n.startswith("TURN") else 0.0 for n in names]
         policies = {"agent": agent_policy(args.agent)}
         if args.second_agent:
