@@ -33,8 +33,10 @@ def has_colour(pixels: np.ndarray, colour: tuple[int, int, int]) -> bool:
 
 def test_rolling_mean_and_grid_lookup():
     np.testing.assert_allclose(rolling_mean(np.array([1.0, 0.0, 1.0, 1.0]), 2), [1.0, 0.5, 0.5, 1.0])
-    values = on_grid(np.array([10.0, 20.0]), np.array([0.25, 0.75]), np.array([0.0, 10.0, 15.0, 25.0]))
-    np.testing.assert_allclose(values, [np.nan, 0.25, 0.25, 0.75])
+    values = on_grid(np.array([10.0, 20.0]), np.array([0.25, 0.75]), np.array([0.0, 10.0, 15.0, 20.0, 25.0]))
+    # past its last episode a run has no value: a seed that stopped sooner does not hold the group's mean
+    np.testing.assert_allclose(values, [np.nan, 0.25, 0.25, 0.75, np.nan])
+    assert np.isnan(on_grid(np.array([]), np.array([]), np.array([5.0]))).all()
 
 
 def test_curves_draw_each_method_of_each_setting(tmp_path):

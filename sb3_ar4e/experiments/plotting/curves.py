@@ -78,14 +78,17 @@ def read_run_curves(run_dir: str | os.PathLike, window: int = 100) -> RunCurves:
 
 
 def on_grid(steps: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.ndarray:
-    """The latest value at or before each grid step (NaN before the first episode).
+    """The latest value at or before each grid step; NaN before the first episode and after the last, so a
+    seed that stopped sooner leaves the mean of a group instead of holding its last value there.
 
     :param steps: increasing episode-end steps
     :param values: a value per episode
     :param grid: steps to read the curve at
     """
+    if not len(values):
+        return np.full(len(grid), np.nan)
     index = np.searchsorted(steps, grid, side="right") - 1
-    return np.where(index >= 0, values[np.clip(index, 0, None)] if len(values) else np.nan, np.nan)
+    return np.where((index >= 0) & (grid <= steps[-1]), values[np.clip(index, 0, None)], np.nan)
 
 
 def plot_learning_curves(
