@@ -341,7 +341,7 @@ class TrainConfig:
 
         :return: a name in :data:`~sb3_ar4e.experiments.presets.PRESETS`; ``base`` (the field defaults) on a tie
         """
-        counts = {}
+        counts: dict[str, int] = {}
         for name in sorted(PRESETS, key=lambda name: name != "base"):  # base first: min() keeps a tie's first
             try:
                 counts[name] = len(self.changed_hyperparameters(name))
