@@ -341,13 +341,8 @@ class TrainConfig:
 
         :return: a name in :data:`~sb3_ar4e.experiments.presets.PRESETS`; ``base`` (the field defaults) on a tie
         """
-        counts: dict[str, int] = {}
-        for name in sorted(PRESETS, key=lambda name: name != "base"):  # base first: min() keeps a tie's first
-            try:
-                counts[name] = len(self.changed_hyperparameters(name))
-            except ValueError:  # a preset this method cannot take (paper's shared phi is AR4E's)
-                continue
-        return min(counts, key=counts.__getitem__)
+        names = sorted(PRESETS, key=lambda name: name != "base")  # base first: min() keeps a tie's first
+        return min(names, key=lambda name: len(self.changed_hyperparameters(name)))
 
     def to_dict(self) -> dict[str, Any]:
         """:return: the fields as a JSON-ready dict"""
