@@ -1,5 +1,5 @@
 """Does the reachability factor pay covering ground, or only moving? A frozen reachability network (a run's
-checkpoint, or one trained here on a uniform random policy's frames) scores whole episodes of several policies
+checkpoint, or one trained here on uniform random actions or on an agent's) scores whole episodes of several policies
 on the same setting: a run's own agent, a second agent, uniform random, forward-biased random (1/2 forward,
 1/4 each turn) and always turning left. For each: the factor per step, map cells per episode, action shares.
 
@@ -131,8 +131,10 @@ def main() -> None:
         source, _, steps = args.novelty.partition(":")
         if source in ("random", "agent"):  # a network trained here, on uniform actions or on the agent's
             gaps = {"reachable_steps": args.reachable_steps, "unreachable_steps": args.unreachable_steps}
-            teacher = random_policy([1.0] * len(names), rng, venv.num_envs) if source == "random" else None
-            teacher = teacher or agent_policy(args.agent)
+            if source == "random":
+                teacher = random_policy([1.0] * len(names), rng, venv.num_envs)
+            else:
+                teacher = agent_policy(args.agent)
             novelty = trained_on(venv, teacher, int(steps), args.seed, **gaps)
         else:
             novelty = EpisodicReachability()
