@@ -7,6 +7,7 @@ on the same setting: a run's own agent, a second agent, uniform random, forward-
     python docs/results/reachability_probe.py --novelty random:40000 --agent RUN    # a network trained here
     python docs/results/reachability_probe.py --novelty agent:40000 --agent RUN     # ... on the agent's frames
     python docs/results/reachability_probe.py --novelty random:40000 --reachable-steps 13 --unreachable-steps 40 ...
+    python docs/results/reachability_probe.py --novelty RUN --agent RUN --percentile 100   # the memory's max
 
 RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. ``random:STEPS`` and ``agent:STEPS``
 train a fresh network here for STEPS env steps, on uniform random actions or on the ``--agent``'s. The network
@@ -121,6 +122,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=4242, help="seed of the envs and the random policies")
     parser.add_argument("--reachable-steps", type=int, default=5, help="k of a network trained here (random:)")
     parser.add_argument("--unreachable-steps", type=int, default=25, help="its negatives' least gap (random:)")
+    parser.add_argument(
+        "--percentile",
+        type=float,
+        help="score with this percentile of the memory's similarities (default: the network's own, 90)",
+    )
     args = parser.parse_args()
     th.set_num_threads(1)
     agent_run, _ = checkpoint_of(args.agent)
@@ -140,6 +146,8 @@ def main() -> None:
             novelty = EpisodicReachability()
             novelty.set_state(th.load(checkpoint_of(args.novelty)[1] / "novelty.pt", weights_only=False))
         novelty.updates = 0  # frozen: every policy meets the same network
+        if args.percentile is not None:
+            novelty.percentile = args.percentile
         forward = [0.5 if n == "MOVE_FORWARD" else 0.25 if n.startswith("TURN") else 0.0 for n in names]
         policies = {"agent": agent_policy(args.agent)}
         if args.second_agent:
