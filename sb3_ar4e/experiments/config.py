@@ -323,17 +323,26 @@ class TrainConfig:
         :return: field name -> this run's value, for fields other than the method, setting, algorithm, seed,
             budget, the variants :meth:`label` already names and bookkeeping
         """
-        this, given = self.resolved(), {"method": self.method, "init_from": self.init_from}
-        reference = TrainConfig.from_preset(preset, **given)
-        # a preset's field tied to another this run changes is the one `train` would have built (none of it)
-        leaders = {field: getattr(self, field) for field in TIED_FIELDS.values()}
-        tied = TrainConfig.from_preset(preset, **given, **leaders)
-        reference = dataclasses.replace(reference, **{name: getattr(tied, name) for name in TIED_FIELDS}).resolved()
+        this, reference = self.resolved(), self.preset_reference(preset)
         skip = set(LABELLED_FIELDS) | RESUMABLE_FIELDS
         if not self.curiosity:
             skip |= CURIOSITY_FIELDS
         names = [f.name for f in dataclasses.fields(self) if f.name not in skip]
         return {name: getattr(this, name) for name in names if getattr(this, name) != getattr(reference, name)}
+
+    def preset_reference(self, preset: str = "base") -> TrainConfig:
+        """The config :meth:`changed_hyperparameters` compares this run with: a preset's values for this run's
+        method, resolved.
+
+        :param preset: a name in :data:`~sb3_ar4e.experiments.presets.PRESETS`; ``base``: the field defaults
+        :return: the preset's config, with a field tied to one this run changes as ``train`` would have built it
+        """
+        given = {"method": self.method, "init_from": self.init_from}
+        reference = TrainConfig.from_preset(preset, **given)
+        # a preset's field tied to another this run changes is the one `train` would have built (none of it)
+        leaders = {field: getattr(self, field) for field in TIED_FIELDS.values()}
+        tied = TrainConfig.from_preset(preset, **given, **leaders)
+        return dataclasses.replace(reference, **{name: getattr(tied, name) for name in TIED_FIELDS}).resolved()
 
     def nearest_preset(self) -> str:
         """The preset whose values this run changes the fewest of, which its label names: a run saved before

@@ -17,6 +17,15 @@ def _short(value: Any) -> str:
     return f"{value:g}" if isinstance(value, float) else json.dumps(value) if isinstance(value, dict) else str(value)
 
 
+def _settings(name: str, value: Any, preset_value: Any) -> list[str]:
+    """``name=value``; a dict changed from the preset's dict names only its keys that differ, as
+    ``name.key=value``, and a key it drops as ``no name.key``."""
+    if not (isinstance(value, dict) and isinstance(preset_value, dict)):
+        return [f"{name}={_short(value)}"]
+    changed = [f"{name}.{key}={_short(item)}" for key, item in value.items() if preset_value.get(key, object()) != item]
+    return changed + [f"no {name}.{key}" for key in preset_value if key not in value]
+
+
 def run_label(config: TrainConfig, hyperparameters: Iterable[str] | None = None, name_preset: bool = True) -> str:
     """The label of :meth:`TrainConfig.label <sb3_ar4e.experiments.config.TrainConfig.label>`.
 
@@ -40,7 +49,9 @@ def run_label(config: TrainConfig, hyperparameters: Iterable[str] | None = None,
     if hyperparameters is not None:
         changed = {name: value for name, value in changed.items() if name in set(hyperparameters)}
     settings = [preset] if name_preset and preset != "base" else []
-    settings += [f"{name}={_short(value)}" for name, value in changed.items()]
+    reference = config.preset_reference(preset)
+    for name, value in changed.items():
+        settings += _settings(name, value, getattr(reference, name))
     return label + f" ({', '.join(settings)})" if settings else label
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from sb3_ar4e.experiments import ConfigMismatchError, TrainConfig
@@ -87,7 +89,7 @@ def test_label_names_changed_hyperparameters_so_curves_never_merge_them():
     assert changed.label() == "ICM (eta=0.1, learning_rate=0.0007)"
     assert (
         TrainConfig(method="none", env_kwargs={"frame_repeat": 2}).label()
-        == 'A2C (no curiosity) (env_kwargs={"frame_repeat": 2})'
+        == "A2C (no curiosity) (env_kwargs.frame_repeat=2)"
     )
 
 
@@ -103,9 +105,20 @@ def test_label_names_the_preset_a_run_holds_and_what_it_changes_from_it():
     # a factor other than the preset's takes none of its settings, as `train` builds it
     position = TrainConfig.from_preset("search", method="ar4e", episodic_novelty="position")
     assert position.novelty_kwargs == {} and position.label() == "AR4E (search, episodic_novelty=position)"
-    # the maze's env_kwargs add to the preset's living_reward, and are named
+    # the maze's env_kwargs add to the preset's living_reward: only the key it adds is named
     maze = TrainConfig.from_preset("search", task="maze", env_kwargs={"size": [2, 3]})
-    assert maze.label() == 'AR4E (search, env_kwargs={"living_reward": 0, "size": [2, 3]})'
+    assert maze.label() == "AR4E (search, env_kwargs.size=[2, 3])"
+
+
+def test_label_names_the_keys_of_a_dict_that_differ_from_the_presets():
+    # a changed key of the preset's own dict, a key it lacks, and one of its keys dropped (built field by field)
+    updates = TrainConfig.from_preset("search", method="ar4e", novelty_kwargs={"updates": 8})
+    assert updates.label() == "AR4E (search, novelty_kwargs.updates=8)"
+    search = TrainConfig.from_preset("search", method="ar4e")
+    dropped = dataclasses.replace(search, env_kwargs={"size": [2, 3]}, task="maze")
+    assert dropped.label() == "AR4E (search, env_kwargs.size=[2, 3], no env_kwargs.living_reward)"
+    # so two runs whose dicts differ in any key never share a label
+    assert dropped.label() != dataclasses.replace(search, env_kwargs={"size": [2, 3], "living_reward": 0}).label()
 
 
 def test_distinguishing_labels_name_the_preset_only_where_the_runs_hold_several():
