@@ -304,7 +304,7 @@ class TrainConfig:
         return "-".join([*parts, self.setting if self.task == "mywayhome" else self.task, f"s{self.seed}"])
 
     def label(self, hyperparameters: Iterable[str] | None = None) -> str:
-        """The name of this run's method in plots, e.g. ``AR4E``, ``ICM``, ``A2C (no curiosity)``, followed by
+        """The name of this run's method in plots, e.g. ``AR4E``, ``ICM``, ``A2C without curiosity``, followed by
         the preset it holds (:meth:`nearest_preset`, unless ``base``) and the hyper-parameters it changes from
         that preset's values: ``AR4E (eta=1)``, ``AR4E (search)``, ``AR4E (search, eta=0.05)``.
 

@@ -35,7 +35,7 @@ def run_label(config: TrainConfig, hyperparameters: Iterable[str] | None = None,
     :return: a label shared by the runs that differ only in seed
     """
     algo = {"recurrent_a2c": "A2C", "a2c": "A2C-FF", "ppo": "PPO", "recurrent_ppo": "PPO"}[config.algo]
-    label = {"ar4e": "AR4E", "icm": "ICM", "none": f"{algo} (no curiosity)"}[config.method]
+    label = {"ar4e": "AR4E", "icm": "ICM", "none": f"{algo} without curiosity"}[config.method]
     if config.curiosity and config.algo != "recurrent_a2c":
         label += f" / {algo}"
     if config.losses != DEFAULT_LOSSES:

@@ -52,7 +52,7 @@ def test_names_and_canonical_spellings():
     assert (config.method, config.setting, config.losses) == ("ar4e", "very_sparse", "L_F1+L_I")
     assert config.run_name() == "ar4e-L_F1+L_I-very_sparse-s2"
     assert TrainConfig(method="none", algo="ppo").run_name() == "none-ppo-dense-s0"
-    assert TrainConfig(method="none").label() == "A2C (no curiosity)"
+    assert TrainConfig(method="none").label() == "A2C without curiosity"
     assert TrainConfig(intrinsic_only=True).run_name() == "ar4e-intrinsic-dense-s0"
 
 
@@ -89,7 +89,7 @@ def test_label_names_changed_hyperparameters_so_curves_never_merge_them():
     assert changed.label() == "ICM (eta=0.1, learning_rate=0.0007)"
     assert (
         TrainConfig(method="none", env_kwargs={"frame_repeat": 2}).label()
-        == "A2C (no curiosity) (env_kwargs.frame_repeat=2)"
+        == "A2C without curiosity (env_kwargs.frame_repeat=2)"
     )
 
 
@@ -97,7 +97,7 @@ def test_label_names_the_preset_a_run_holds_and_what_it_changes_from_it():
     search = TrainConfig.from_preset("search", method="ar4e")
     assert search.nearest_preset() == "search" and search.label() == "AR4E (search)"
     assert TrainConfig.from_preset("search", method="ar4e", eta=0.05).label() == "AR4E (search, eta=0.05)"
-    assert TrainConfig.from_preset("search", method="none").label() == "A2C (no curiosity) (search)"
+    assert TrainConfig.from_preset("search", method="none").label() == "A2C without curiosity (search)"
     assert TrainConfig.from_preset("paper", method="icm").label() == "ICM (paper)"
     # a run built field by field is named by what it holds; the field defaults on a tie
     assert TrainConfig(method="ar4e", **preset_values("sil")).label() == "AR4E (sil)"
@@ -123,11 +123,11 @@ def test_label_names_the_keys_of_a_dict_that_differ_from_the_presets():
 
 def test_distinguishing_labels_name_the_preset_only_where_the_runs_hold_several():
     search = [TrainConfig.from_preset("search", method=method) for method in ("ar4e", "none")]
-    assert distinguishing_labels(search) == ["AR4E", "A2C (no curiosity)"]
+    assert distinguishing_labels(search) == ["AR4E", "A2C without curiosity"]
     mixed = [*search, TrainConfig(method="ar4e"), TrainConfig.from_preset("search", method="ar4e", eta=0.05)]
     assert distinguishing_labels(mixed) == [
         "AR4E (search)",
-        "A2C (no curiosity) (search)",
+        "A2C without curiosity (search)",
         "AR4E",
         "AR4E (search, eta=0.05)",
     ]
@@ -137,7 +137,7 @@ def test_distinguishing_labels_name_only_what_differs_among_the_runs():
     shared = {"n_envs": 2, "env_kwargs": {"episode_timeout": 120}}
     configs = [TrainConfig(method="ar4e", **shared), TrainConfig(method="ar4e", eta=1.0, **shared)]
     configs.append(TrainConfig(method="none", **shared))
-    assert distinguishing_labels(configs) == ["AR4E", "AR4E (eta=1)", "A2C (no curiosity)"]
+    assert distinguishing_labels(configs) == ["AR4E", "AR4E (eta=1)", "A2C without curiosity"]
     assert distinguishing_labels(configs[:1]) == ["AR4E"]  # alone, nothing distinguishes it
 
 

@@ -119,7 +119,7 @@ def test_tables_average_the_seeds_of_each_method_and_setting(tmp_path):
     cells = cell_rows(rows)
     assert [(cell.label, cell.setting, len(cell.runs)) for cell in cells] == [
         ("AR4E", "dense", 2),
-        ("A2C (no curiosity)", "dense", 2),
+        ("A2C without curiosity", "dense", 2),
     ]
     ar4e = cells[0]
     per_seed = [read_episodes(paths.run(f"ar4e-dense-s{seed}") / "episodes.csv")["success"].mean() for seed in (0, 1)]
@@ -138,7 +138,10 @@ def test_report_writes_curves_and_tables_without_ray(tmp_path, monkeypatch):
     assert (tmp_path / "report" / "curves.png").stat().st_size > 10_000
     table = (tmp_path / "report" / "success.csv").read_text().splitlines()
     assert table[0].startswith("method,setting,seeds,") and "steps_to_50_median" in table[0]
-    assert [line.split(",")[:3] for line in table[1:]] == [["AR4E", "dense", "2"], ["A2C (no curiosity)", "dense", "2"]]
+    assert [line.split(",")[:3] for line in table[1:]] == [
+        ["AR4E", "dense", "2"],
+        ["A2C without curiosity", "dense", "2"],
+    ]
     markdown = (tmp_path / "report" / "success.md").read_text()
     assert "| AR4E | dense | 2 |" in markdown and "steps to 90%" in markdown
     # synthetic runs have no checkpoint: their steps are their last episode's, short of the budget

@@ -75,7 +75,7 @@ def test_grid_completes_and_writes_the_report(finished_study):
     rows = (report / "success.csv").read_text().splitlines()
     # each cell is named by its config's label; the cells start from train's default preset for their method
     labels = distinguishing_labels([read_run_config(study / "runs" / name) for name in names])
-    assert labels[:2] == ["AR4E", "A2C (no curiosity)"]  # both cells hold the search preset, which no label names
+    assert labels[:2] == ["AR4E", "A2C without curiosity"]  # both cells hold the search preset, which no label names
     assert read_run_config(study / "runs" / names[0]).label().startswith("AR4E (search, ")  # and its test sizes
     assert list(csv.reader(rows[1:]))[0][:3] == [labels[0], "dense", "2"]
     assert list(csv.reader(rows[1:]))[1][:3] == [labels[1], "dense", "2"]
