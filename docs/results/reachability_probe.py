@@ -8,6 +8,7 @@ on the same setting: a run's own agent, a second agent, uniform random, forward-
     python docs/results/reachability_probe.py --novelty agent:40000 --agent RUN     # ... on the agent's frames
     python docs/results/reachability_probe.py --novelty random:40000 --reachable-steps 13 --unreachable-steps 40 ...
     python docs/results/reachability_probe.py --novelty RUN --agent RUN --percentile 100   # the memory's max
+    python docs/results/reachability_probe.py --novelty RUN --agent RUN --pay visits   # 1 / sqrt(an entry's visits)
 
 RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. ``random:STEPS`` and ``agent:STEPS``
 train a fresh network here for STEPS env steps, on uniform random actions or on the ``--agent``'s. The network
@@ -127,6 +128,11 @@ def main() -> None:
         type=float,
         help="score with this percentile of the memory's similarities (default: the network's own, 90)",
     )
+    parser.add_argument(
+        "--pay",
+        choices=EpisodicReachability.PAYS,
+        help="score with what this factor pays (default: the network's own, similarity)",
+    )
     args = parser.parse_args()
     th.set_num_threads(1)
     agent_run, _ = checkpoint_of(args.agent)
@@ -148,6 +154,8 @@ def main() -> None:
         novelty.updates = 0  # frozen: every policy meets the same network
         if args.percentile is not None:
             novelty.percentile = args.percentile
+        if args.pay is not None:
+            novelty.pay = args.pay
         forward = [0.5 if n == "MOVE_FORWARD" else 0.25 if n.startswith("TURN") else 0.0 for n in names]
         policies = {"agent": agent_policy(args.agent)}
         if args.second_agent:

@@ -4,8 +4,10 @@ After Episodic Curiosity (Savinov et al., ICLR 2019, tested on these MyWayHome s
 network learns from the agent's own episodes whether two frames lie within ``reachable_steps`` of each other.
 Each env keeps an episodic memory of frame embeddings. A state's similarity to the memory is a high percentile
 of the network's output over it, and the state enters the memory when that similarity is below a threshold.
-The factor ``1 - similarity`` pays a place the episode has not been near, in steps. It is a place code learned
-from the env's own dynamics, so it needs no ``info["position"]`` (the oracle ``"position"`` code does).
+The factor ``1 - similarity`` pays a place the episode has not been near, in steps; with ``pay="visits"`` it is
+``1 / sqrt(visits)`` of the memory entry the state matches instead, the oracle ``"position"`` code's episodic count
+on learned places. It is a place code learned from the env's own dynamics, so it needs no ``info["position"]``
+(the oracle ``"position"`` code does).
 
 The network trains itself every ``train_interval`` VecEnv steps, on pairs drawn from each env's recent frames.
 Memory embeddings are re-projected after each update, but not re-embedded: a memory lives one episode.
@@ -80,7 +82,13 @@ class EpisodicReachability:
     :param landmark_start_updates: network updates before the lifelong count starts: an untrained comparator's
         similarity is noise, and the landmarks it makes would stay for the whole run (measured on very sparse,
         counting from the first step: 1,280 landmarks in the first 10k steps, then 40 in the next 40k)
+    :param pay: ``"similarity"``: the factor is 1 - similarity (EC's bonus); ``"visits"``: a state that enters the
+        memory is paid 1, any other counts as a visit of the entry most similar to it and is paid 1 / sqrt of
+        that entry's visits in the episode, so staying near one place pays less and less
     """
+
+    #: what the factor can pay
+    PAYS = ("similarity", "visits")
 
     code = "reachability"
     #: the network and its optimiser are part of a run's state (a checkpoint saves them)
@@ -102,6 +110,7 @@ class EpisodicReachability:
         lifelong: bool = False,
         landmark_capacity: int = 2000,
         landmark_start_updates: int = 500,
+        pay: str = "similarity",
     ) -> None:
         if memory_capacity < 1:
             raise ValueError(f"memory_capacity must be at least 1, got {memory_capacity}")
@@ -114,6 +123,8 @@ class EpisodicReachability:
                 "expected 1 <= reachable_steps < unreachable_steps < history, got "
                 f"{reachable_steps}, {unreachable_steps}, {history}"
             )
+        if pay not in self.PAYS:
+            raise ValueError(f"pay must be one of {self.PAYS}, got {pay!r}")
         if train_interval < 1 or batch_size < 2 or updates < 0:
             raise ValueError(
                 f"train_interval >= 1, batch_size >= 2 and updates >= 0 expected, got {train_interval}, "
@@ -122,7 +133,7 @@ class EpisodicReachability:
         self.memory_capacity, self.percentile, self.novelty_threshold = memory_capacity, percentile, novelty_threshold
         self.reachable_steps, self.unreachable_steps, self.history = reachable_steps, unreachable_steps, history
         self.train_interval, self.batch_size, self.updates = train_interval, batch_size, updates
-        self.learning_rate, self.seed = learning_rate, seed
+        self.learning_rate, self.seed, self.pay = learning_rate, seed, pay
         self.network: ReachabilityNetwork | None = None
         self.optimizer: th.optim.Adam | None = None
         self.n_updates = 0
@@ -150,6 +161,7 @@ class EpisodicReachability:
         self._memory: th.Tensor | None = None  # (n_envs, capacity, d) embeddings
         self._projection: th.Tensor | None = None  # their memory-side projections
         self._memory_size = np.zeros(0, dtype=np.int64)
+        self._visits = np.zeros((0, self.memory_capacity), dtype=np.int64)  # per memory entry, with pay="visits"
 
     def _build(self, frame_shape: tuple[int, ...]) -> None:
         channels, height, width = frame_shape
@@ -193,6 +205,7 @@ class EpisodicReachability:
 
     def factor(self, codes: th.Tensor, done_rows: np.ndarray) -> np.ndarray:
         """Compare each env's s_t+1 with its memory, store it if novel, and return ``1 - similarity`` (with
+        ``pay="visits"``, 1 for a novel state and 1 / sqrt(visits) of its nearest entry for any other; with
         ``lifelong``, once the network has trained ``landmark_start_updates`` times, over the square root of its
         landmark's visits); envs in ``done_rows`` then start a new episode with an empty memory. Every
         ``train_interval`` calls the network trains on pairs from the recent frames.
@@ -208,6 +221,7 @@ class EpisodicReachability:
                 self._memory = th.zeros(n_envs, self.memory_capacity, codes.shape[1])
                 self._projection = th.zeros(n_envs, self.memory_capacity, self.network.memory_side.out_features)
                 self._memory_size = np.zeros(n_envs, dtype=np.int64)
+                self._visits = np.zeros((n_envs, self.memory_capacity), dtype=np.int64)
             state_projections = self.network.state_side(codes)
             logits = self.network.logits(self._projection, state_projections[:, None, :])
             similarity = th.sigmoid(logits).double().numpy()
@@ -216,11 +230,19 @@ class EpisodicReachability:
         for i in range(n_envs):
             size = self._memory_size[i]
             level = float(np.percentile(similarity[i, :size], self.percentile)) if size else 0.0
+            novel = level < self.novelty_threshold
             factors[i] = 1.0 - level
-            if level < self.novelty_threshold:
+            if self.pay == "visits":
+                factors[i] = 1.0
+                if not novel:  # a visit of the place it is most likely within reach of
+                    nearest = int(np.argmax(similarity[i, :size]))
+                    self._visits[i, nearest] += 1
+                    factors[i] = 1.0 / np.sqrt(self._visits[i, nearest])
+            if novel:
                 slot = size if size < self.memory_capacity else int(self._rng.integers(self.memory_capacity))
                 self._memory[i, slot], self._projection[i, slot] = codes[i], memory_projections[i]
                 self._memory_size[i] = max(size, slot + 1)
+                self._visits[i, slot] = 1
         if self.landmarks is not None and self.n_updates >= self.landmark_start_updates:
             visits = self.landmarks.visit(self.network, state_projections, memory_projections, self._frames_of_codes)
             factors /= np.sqrt(visits)

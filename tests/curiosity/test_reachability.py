@@ -67,14 +67,20 @@ def grey_frame(x: int) -> np.ndarray:
     return np.full((1, 4, 4), 5 * x, np.uint8)
 
 
-def test_a_trained_network_tells_near_from_far_and_pays_a_new_place_more_than_a_revisit():
+def trained_on_the_corridor(**settings: object) -> tuple[EpisodicReachability, dict[str, float]]:
+    """A network trained on 4 episodes of two envs walking the corridor, half a corridor apart."""
     novelty = EpisodicReachability(
-        train_interval=1, batch_size=32, learning_rate=3e-3, history=50, unreachable_steps=15, seed=0
+        train_interval=1, batch_size=32, learning_rate=3e-3, history=50, unreachable_steps=15, seed=0, **settings
     )
-    for _ in range(4):  # 4 episodes of two envs walking the corridor, half a corridor apart
+    for _ in range(4):
         for x in range(50):
             step(novelty, np.stack([grey_frame(x), grey_frame((x + 25) % 50)]), np.array([0, 1]) if x == 49 else NONE)
         statistics = novelty.pop_statistics()
+    return novelty, statistics
+
+
+def test_a_trained_network_tells_near_from_far_and_pays_a_new_place_more_than_a_revisit():
+    novelty, statistics = trained_on_the_corridor()
     assert statistics["accuracy"] > 0.85 and 150 < novelty.n_updates < 200  # no negative pair before step 16
     with th.no_grad():
         near, far = th.sigmoid(novelty.network(_images(20, 20), _images(22, 45))).tolist()
@@ -84,6 +90,24 @@ def test_a_trained_network_tells_near_from_far_and_pays_a_new_place_more_than_a_
         step(novelty, grey_frame(x)[None])
     revisit, new = step(novelty, grey_frame(3)[None]), step(novelty, grey_frame(45)[None])
     assert new[0] > 0.5 > revisit[0]
+
+
+def test_paying_visits_pays_a_new_place_1_and_a_place_met_again_less_each_time():
+    novelty, _ = trained_on_the_corridor(pay="visits")
+    novelty.updates = 0  # the same network for both pays
+    paid = {}
+    for pay in ("similarity", "visits"):
+        novelty.pay = pay
+        novelty.reset()
+        for x in range(20):
+            step(novelty, grey_frame(x)[None])
+        paid[pay] = [step(novelty, grey_frame(3)[None])[0] for _ in range(4)] + [step(novelty, grey_frame(45)[None])[0]]
+    # 1 - similarity pays each return to place 3 alike; visits pay 1 / sqrt(n) for n = k, k + 1, ... of its entry
+    assert len(set(np.round(paid["similarity"][:4], 9))) == 1
+    np.testing.assert_allclose(np.diff(1.0 / np.square(paid["visits"][:4])), 1.0)
+    assert paid["visits"][3] <= 0.5 and paid["visits"][4] == 1.0  # place 45 is new: it enters the memory
+    with pytest.raises(ValueError, match=r"pay must be one of \('similarity', 'visits'\), got 'counts'"):
+        EpisodicReachability(pay="counts")
 
 
 def _images(*places: int) -> th.Tensor:
