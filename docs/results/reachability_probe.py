@@ -6,12 +6,16 @@ on the same setting: a run's own agent, a second agent, uniform random, forward-
     python docs/results/reachability_probe.py --novelty RUN[:STEP] --agent RUN[:STEP] [--second-agent RUN[:STEP]]
     python docs/results/reachability_probe.py --novelty random:40000 --agent RUN    # a network trained here
     python docs/results/reachability_probe.py --novelty agent:40000 --agent RUN     # ... on the agent's frames
+    python docs/results/reachability_probe.py --novelty second-then-agent:20000 --agent RUN --second-agent RUN2
     python docs/results/reachability_probe.py --novelty random:40000 --reachable-steps 13 --unreachable-steps 40 ...
     python docs/results/reachability_probe.py --novelty RUN --agent RUN --percentile 100   # the memory's max
     python docs/results/reachability_probe.py --novelty RUN --agent RUN --pay visits   # 1 / sqrt(an entry's visits)
 
 RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. ``random:STEPS`` and ``agent:STEPS``
-train a fresh network here for STEPS env steps, on uniform random actions or on the ``--agent``'s. The network
+train a fresh network here for STEPS env steps, on uniform random actions or on the ``--agent``'s;
+``second-then-agent:STEPS`` on the ``--second-agent``'s for STEPS, then the ``--agent``'s for STEPS (a network that
+learned on a searching agent, then meets its agent spinning; ``--history`` sets how many frames per env its pairs
+come from). The network
 does not train while it scores (updates=0), so every policy meets the same one; each env starts a fresh episodic
 memory per episode.
 """
@@ -60,19 +64,21 @@ def step_factor(novelty: EpisodicReachability, venv, actions: np.ndarray):  # no
     return obs, dones, infos, novelty.factor(novelty.codes(None, frames), np.flatnonzero(dones))
 
 
-def trained_on(venv, policy: Policy, steps: int, seed: int, **settings: int) -> EpisodicReachability:  # noqa: ANN001
+def trained_on(venv, policies: list[Policy], steps: int, seed: int, **settings: int) -> EpisodicReachability:  # noqa: ANN001
     """A fresh network trained as ``--preset search`` trains it (4 updates per 20 steps at 1e-3) on the frames
-    of ``policy``'s episodes.
+    of each policy's episodes in turn, ``steps`` env steps each.
 
-    :param settings: further :class:`EpisodicReachability` settings (``reachable_steps``, ``unreachable_steps``)
+    :param settings: further :class:`EpisodicReachability` settings (``reachable_steps``, ``unreachable_steps``,
+        ``history``)
     """
     novelty = EpisodicReachability(updates=4, learning_rate=1e-3, seed=seed, **settings)
-    obs, state, starts = venv.reset(), None, np.ones(venv.num_envs, dtype=bool)
-    for _ in range(steps // venv.num_envs):
-        actions, state = policy(obs, state, starts)
-        obs, starts, _, _ = step_factor(novelty, venv, np.asarray(actions).reshape(-1))
-    statistics = novelty.pop_statistics()
-    print(f"trained here: {novelty.n_updates} updates, pair accuracy {statistics.get('accuracy', 0):.2f}")
+    for policy in policies:
+        obs, state, starts = venv.reset(), None, np.ones(venv.num_envs, dtype=bool)
+        for _ in range(steps // venv.num_envs):
+            actions, state = policy(obs, state, starts)
+            obs, starts, _, _ = step_factor(novelty, venv, np.asarray(actions).reshape(-1))
+        statistics = novelty.pop_statistics()
+        print(f"trained here: {novelty.n_updates} updates, pair accuracy {statistics.get('accuracy', 0):.2f}")
     return novelty
 
 
@@ -114,8 +120,8 @@ def main() -> None:
     parser.add_argument(
         "--novelty",
         required=True,
-        help="RUN[:STEP] whose network scores, or random:STEPS / agent:STEPS (trained here on uniform actions / "
-        "on the agent's)",
+        help="RUN[:STEP] whose network scores, or random:STEPS / agent:STEPS / second-then-agent:STEPS (trained "
+        "here on uniform actions / on the agent's / on the second agent's, then the agent's)",
     )
     parser.add_argument("--agent", required=True, help="RUN[:STEP]: its agent, and its setting the envs'")
     parser.add_argument("--second-agent", help="RUN[:STEP] of another agent to score on the same setting")
@@ -123,6 +129,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=4242, help="seed of the envs and the random policies")
     parser.add_argument("--reachable-steps", type=int, default=5, help="k of a network trained here (random:)")
     parser.add_argument("--unreachable-steps", type=int, default=25, help="its negatives' least gap (random:)")
+    parser.add_argument("--history", type=int, default=300, help="frames per env its pairs come from (random:)")
     parser.add_argument(
         "--percentile",
         type=float,
@@ -141,13 +148,21 @@ def main() -> None:
         names = list(venv.get_attr("action_names", indices=[0])[0])
         rng = np.random.default_rng(args.seed)
         source, _, steps = args.novelty.partition(":")
-        if source in ("random", "agent"):  # a network trained here, on uniform actions or on the agent's
-            gaps = {"reachable_steps": args.reachable_steps, "unreachable_steps": args.unreachable_steps}
+        if source in ("random", "agent", "second-then-agent"):  # a network trained here
+            if source == "second-then-agent" and not args.second_agent:
+                parser.error("--novelty second-then-agent:STEPS needs --second-agent")
+            settings = {
+                "reachable_steps": args.reachable_steps,
+                "unreachable_steps": args.unreachable_steps,
+                "history": args.history,
+            }
             if source == "random":
-                teacher = random_policy([1.0] * len(names), rng, venv.num_envs)
+                teachers = [random_policy([1.0] * len(names), rng, venv.num_envs)]
+            elif source == "agent":
+                teachers = [agent_policy(args.agent)]
             else:
-                teacher = agent_policy(args.agent)
-            novelty = trained_on(venv, teacher, int(steps), args.seed, **gaps)
+                teachers = [agent_policy(args.second_agent), agent_policy(args.agent)]
+            novelty = trained_on(venv, teachers, int(steps), args.seed, **settings)
         else:
             novelty = EpisodicReachability()
             novelty.set_state(th.load(checkpoint_of(args.novelty)[1] / "novelty.pt", weights_only=False))
