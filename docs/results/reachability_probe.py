@@ -7,6 +7,7 @@ on the same setting: a run's own agent, a second agent, uniform random, forward-
     python docs/results/reachability_probe.py --novelty random:40000 --agent RUN    # a network trained here
     python docs/results/reachability_probe.py --novelty agent:40000 --agent RUN     # ... on the agent's frames
     python docs/results/reachability_probe.py --novelty second-then-agent:20000 --agent RUN --second-agent RUN2
+    python docs/results/reachability_probe.py --novelty random:40000 --agent RUN --revisit-share 0.5  # revisit labels
     python docs/results/reachability_probe.py --novelty random:40000 --reachable-steps 13 --unreachable-steps 40 ...
     python docs/results/reachability_probe.py --novelty RUN --agent RUN --percentile 100   # the memory's max
     python docs/results/reachability_probe.py --novelty RUN --agent RUN --pay visits   # 1 / sqrt(an entry's visits)
@@ -69,7 +70,7 @@ def trained_on(venv, policies: list[Policy], steps: int, seed: int, **settings: 
     of each policy's episodes in turn, ``steps`` env steps each.
 
     :param settings: further :class:`EpisodicReachability` settings (``reachable_steps``, ``unreachable_steps``,
-        ``history``)
+        ``history``, ``revisit_share``)
     """
     novelty = EpisodicReachability(updates=4, learning_rate=1e-3, seed=seed, **settings)
     for policy in policies:
@@ -78,7 +79,8 @@ def trained_on(venv, policies: list[Policy], steps: int, seed: int, **settings: 
             actions, state = policy(obs, state, starts)
             obs, starts, _, _ = step_factor(novelty, venv, np.asarray(actions).reshape(-1))
         statistics = novelty.pop_statistics()
-        print(f"trained here: {novelty.n_updates} updates, pair accuracy {statistics.get('accuracy', 0):.2f}")
+        revisits = f", negatives relabelled {statistics['revisits']:.2f}" if "revisits" in statistics else ""
+        print(f"trained here: {novelty.n_updates} updates, pair accuracy {statistics.get('accuracy', 0):.2f}{revisits}")
     return novelty
 
 
@@ -131,6 +133,9 @@ def main() -> None:
     parser.add_argument("--unreachable-steps", type=int, default=25, help="its negatives' least gap (random:)")
     parser.add_argument("--history", type=int, default=300, help="frames per env its pairs come from (random:)")
     parser.add_argument(
+        "--revisit-share", type=float, help="relabel revisits as reachable with this share (random:; default off)"
+    )
+    parser.add_argument(
         "--percentile",
         type=float,
         help="score with this percentile of the memory's similarities (default: the network's own, 90)",
@@ -155,6 +160,7 @@ def main() -> None:
                 "reachable_steps": args.reachable_steps,
                 "unreachable_steps": args.unreachable_steps,
                 "history": args.history,
+                "revisit_share": args.revisit_share,
             }
             if source == "random":
                 teachers = [random_policy([1.0] * len(names), rng, venv.num_envs)]

@@ -85,6 +85,10 @@ class EpisodicReachability:
     :param pay: ``"similarity"``: the factor is 1 - similarity (EC's bonus); ``"visits"``: a state that enters the
         memory is paid 1, any other counts as a visit of the entry most similar to it and is paid 1 / sqrt of
         that entry's visits in the episode, so staying near one place pays less and less
+    :param revisit_share: None, or label a negative pair positive when its later frame nearly repeats a frame within
+        ``reachable_steps`` of its earlier one: their mean squared pixel difference is below this share of the
+        batch's median over its negative pairs. The agent came back to where it was, however many steps later
+        (a full turn in place takes about 26 MyWayHome steps, past ``unreachable_steps``)
     """
 
     #: what the factor can pay
@@ -111,6 +115,7 @@ class EpisodicReachability:
         landmark_capacity: int = 2000,
         landmark_start_updates: int = 500,
         pay: str = "similarity",
+        revisit_share: float | None = None,
     ) -> None:
         if memory_capacity < 1:
             raise ValueError(f"memory_capacity must be at least 1, got {memory_capacity}")
@@ -123,6 +128,8 @@ class EpisodicReachability:
                 "expected 1 <= reachable_steps < unreachable_steps < history, got "
                 f"{reachable_steps}, {unreachable_steps}, {history}"
             )
+        if revisit_share is not None and not revisit_share > 0:
+            raise ValueError(f"revisit_share must be None or above 0, got {revisit_share}")
         if pay not in self.PAYS:
             raise ValueError(f"pay must be one of {self.PAYS}, got {pay!r}")
         if train_interval < 1 or batch_size < 2 or updates < 0:
@@ -133,7 +140,7 @@ class EpisodicReachability:
         self.memory_capacity, self.percentile, self.novelty_threshold = memory_capacity, percentile, novelty_threshold
         self.reachable_steps, self.unreachable_steps, self.history = reachable_steps, unreachable_steps, history
         self.train_interval, self.batch_size, self.updates = train_interval, batch_size, updates
-        self.learning_rate, self.seed, self.pay = learning_rate, seed, pay
+        self.learning_rate, self.seed, self.pay, self.revisit_share = learning_rate, seed, pay, revisit_share
         self.network: ReachabilityNetwork | None = None
         self.optimizer: th.optim.Adam | None = None
         self.n_updates = 0
@@ -300,12 +307,35 @@ class EpisodicReachability:
             envs, starts, ends = envs[same][: count // 2], starts[same][: count // 2], ends[same][: count // 2]
             if len(envs) == 0:
                 return None
+            pair_labels = np.full(len(envs), float(label), dtype=np.float32)
+            if label == 0 and self.revisit_share is not None:
+                revisits = self._revisits(envs, starts, ends)
+                pair_labels[revisits] = 1.0
+                self._statistics.add("revisits", float(revisits.mean()))
             flip = self._rng.random(len(envs)) < 0.5
             first, second = np.where(flip, ends, starts), np.where(flip, starts, ends)
             firsts.append(self._frames[envs, first % self.history])
             seconds.append(self._frames[envs, second % self.history])
-            labels.append(np.full(len(envs), float(label), dtype=np.float32))
+            labels.append(pair_labels)
         return np.concatenate(firsts), np.concatenate(seconds), np.concatenate(labels)
+
+    def _revisits(self, envs: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Which pairs' later frame nearly repeats a frame of the same episode within ``reachable_steps`` of their
+        earlier one (see ``revisit_share``)."""
+        oldest = self._written[envs] - np.clip(self._written[envs], 1, self.history)
+        episode = self._episode[envs, starts % self.history]
+        later = self._frames[envs, ends % self.history].astype(np.float32) / 255.0
+
+        def difference(steps: np.ndarray) -> np.ndarray:
+            frames = self._frames[envs, steps % self.history].astype(np.float32) / 255.0
+            return ((frames - later) ** 2).reshape(len(envs), -1).mean(axis=1)
+
+        closest = np.full(len(envs), np.inf)
+        for offset in range(-self.reachable_steps, self.reachable_steps + 1):
+            near = starts + offset
+            inside = (near >= oldest) & (self._episode[envs, near % self.history] == episode)
+            closest = np.where(inside, np.minimum(closest, difference(near)), closest)
+        return closest < self.revisit_share * np.median(difference(starts))
 
     def _train(self) -> None:
         with th.inference_mode(False), th.enable_grad():  # the reward stream runs in inference mode
@@ -332,7 +362,8 @@ class EpisodicReachability:
     def pop_statistics(self) -> dict[str, float]:
         """Means since the last call: the network's ``loss`` and pair ``accuracy``, the ``factor_mean`` and the
         envs' mean ``memory_size``; with ``lifelong``, the number of ``landmarks`` and the mean
-        ``landmark_visits`` of the states met (keys missing until they have a value)."""
+        ``landmark_visits`` of the states met; with ``revisit_share``, the share of negative pairs relabelled
+        positive as ``revisits`` (keys missing until they have a value)."""
         return self._statistics.pop()
 
     def get_state(self) -> dict[str, Any]:

@@ -38,6 +38,34 @@ def test_training_pairs_stay_inside_one_episode_at_the_asked_gaps():
     assert novelty.sample_pairs(400) is not None and novelty.n_updates == 0  # updates=0 never trains
 
 
+def test_revisits_label_a_far_pair_positive_where_the_later_frame_repeats_one_near_the_earlier():
+    views = np.random.default_rng(0).integers(0, 256, size=(30, 1, 12, 12), dtype=np.uint8)  # a full turn: 30 views
+    relabelled = {}
+    for share in (None, 0.5):
+        novelty = EpisodicReachability(history=200, updates=0, revisit_share=share)
+        for t in range(200):  # one episode turning in place: view t % 30 at step t
+            step(novelty, views[t % 30][None])
+        first, second, labels = novelty.sample_pairs(2000)
+        view_of = {view.tobytes(): i for i, view in enumerate(views)}
+        apart = np.array(
+            [(view_of[b.tobytes()] - view_of[a.tobytes()]) % 30 for a, b in zip(first, second, strict=True)]
+        )
+        turns_apart = np.minimum(apart, 30 - apart)  # how far the two views lie on the turn
+        negatives = np.arange(len(labels)) >= len(labels) // 2  # the second half were drawn 25+ steps apart
+        relabelled[share] = labels[negatives] == 1
+        if share is not None:  # a negative is relabelled where its views lie within 5 steps on the turn, only there
+            near = turns_apart[negatives] <= 5  # (a few near the ring's oldest frame lack the frames before them)
+            assert not (relabelled[share] & ~near).any() and relabelled[share].sum() >= 0.95 * near.sum()
+            assert 0 < novelty.pop_statistics()["revisits"] == relabelled[share].mean() < 1
+    assert not relabelled[None].any()  # by time apart alone, every far pair is a negative
+    walker = EpisodicReachability(history=200, updates=0, revisit_share=0.5)
+    for x in range(200):
+        step(walker, corridor_frame(x % 100)[None])  # a walk that never comes back within the episode's 100 steps
+    assert walker.sample_pairs(200) is not None and walker.pop_statistics()["revisits"] < 0.2
+    with pytest.raises(ValueError, match="revisit_share must be None or above 0"):
+        EpisodicReachability(revisit_share=0)
+
+
 def test_a_history_shorter_than_the_ring_still_gives_a_full_batch():
     novelty = EpisodicReachability(updates=0)  # a ring of 300 frames, negatives 25 or more steps apart
     for x in range(40):  # one episode of 40 steps, as at a run's start or after a resume
