@@ -64,7 +64,8 @@ class RecentFrames:
 
     def sample_pairs(self, count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Pairs of recent frames from one env and episode: half at most ``reachable_steps`` apart (label 1),
-        half at least ``unreachable_steps`` apart (label 0), in a random order within each pair.
+        half at least ``unreachable_steps`` apart (label 0, or 1 where ``revisit_share`` finds a revisit), in a
+        random order within each pair.
 
         :param count: pairs wanted
         :return: (first frames, second frames, labels), or None while no env has a long enough episode
