@@ -129,12 +129,10 @@ def main() -> None:
     parser.add_argument("--second-agent", help="RUN[:STEP] of another agent to score on the same setting")
     parser.add_argument("--episodes", type=int, default=1, help="episodes per env and policy (8 envs)")
     parser.add_argument("--seed", type=int, default=4242, help="seed of the envs and the random policies")
-    parser.add_argument("--reachable-steps", type=int, default=5, help="k of a network trained here (random:)")
-    parser.add_argument("--unreachable-steps", type=int, default=25, help="its negatives' least gap (random:)")
-    parser.add_argument("--history", type=int, default=300, help="frames per env its pairs come from (random:)")
-    parser.add_argument(
-        "--revisit-share", type=float, help="relabel revisits as reachable with this share (random:; default off)"
-    )
+    parser.add_argument("--reachable-steps", type=int, default=5, help="k of a network trained here")
+    parser.add_argument("--unreachable-steps", type=int, default=25, help="its negatives' least gap")
+    parser.add_argument("--history", type=int, default=300, help="frames per env its pairs come from")
+    parser.add_argument("--revisit-share", type=float, help="its revisit_share (default: none, no revisits relabelled)")
     parser.add_argument(
         "--percentile",
         type=float,

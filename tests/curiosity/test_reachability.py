@@ -59,9 +59,9 @@ def test_revisits_label_a_far_pair_positive_where_the_later_frame_repeats_one_ne
             assert 0 < novelty.pop_statistics()["revisits"] == relabelled[share].mean() < 1
     assert not relabelled[None].any()  # by time apart alone, every far pair is a negative
     walker = EpisodicReachability(history=200, updates=0, revisit_share=0.5)
-    for x in range(200):
-        step(walker, corridor_frame(x % 100)[None])  # a walk that never comes back within the episode's 100 steps
-    assert walker.sample_pairs(200) is not None and walker.pop_statistics()["revisits"] < 0.2
+    for x in range(200):  # episodes of 100 steps down the corridor: no frame of one comes back in it
+        step(walker, corridor_frame(x % 100)[None], np.array([0]) if x % 100 == 99 else NONE)
+    assert walker.sample_pairs(200) is not None and walker.pop_statistics()["revisits"] == 0.0
     with pytest.raises(ValueError, match="revisit_share must be None or above 0"):
         EpisodicReachability(revisit_share=0)
 
