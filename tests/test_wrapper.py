@@ -8,6 +8,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecMonitor, VecNormalize, VecTransposeImage
 
 from sb3_ar4e import AR4EModule, AR4ERewardWrapper, ICMModule, VecTimeoutAsTerminal
+from sb3_ar4e.curiosity.reachability import EpisodicReachability
 
 from .conftest import ScriptedImageEnv
 
@@ -233,6 +234,16 @@ def test_a_factor_after_the_normalization_leaves_the_normalizer_the_plain_errors
         assert counted_infos[0]["intrinsic_reward"] == pytest.approx(expected, rel=1e-5)
     else:  # the action means took in the factor and divided part of it back out
         assert counted_infos[0]["intrinsic_reward"] > expected * 1.01
+
+
+def test_the_wrapper_gives_reachability_each_steps_actions_to_count_its_moves(make_venv):
+    novelty = EpisodicReachability(updates=0, moving_actions=[0])
+    steps = run(AR4ERewardWrapper(make_venv(), episodic_novelty=novelty), 12)
+    forward = np.array([actions == 0 for actions, *_ in steps]).T  # (env, step)
+    for env, length in enumerate((3, 4)):  # the scripted envs' episode lengths
+        moved = forward[env].reshape(-1, length).cumsum(axis=1).ravel()  # counted from each episode's start
+        np.testing.assert_array_equal(novelty._recent._moves[env, :12], moved)
+    assert novelty._recent._moves.max() >= 2 and 0 < forward.mean() < 1
 
 
 class WalkingEnv(ScriptedImageEnv):

@@ -11,8 +11,12 @@ on the same setting: a run's own agent, a second agent, uniform random, forward-
     python docs/results/reachability_probe.py --novelty random:40000 --reachable-steps 13 --unreachable-steps 40 ...
     python docs/results/reachability_probe.py --novelty RUN --agent RUN --percentile 100   # the memory's max
     python docs/results/reachability_probe.py --novelty RUN --agent RUN --pay visits   # 1 / sqrt(an entry's visits)
+    python docs/results/reachability_probe.py --novelty second-then-agent:20000 --agent random:0.1,0.15,0.75,0 \
+        --second-agent random:0.5,0.25,0.25,0 --setting very_sparse --moving-actions 0   # scripted agents, moves
 
-RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. ``random:STEPS`` and ``agent:STEPS``
+RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest; ``random:P0,P1,...`` a scripted agent that
+draws each action with these probabilities, in the env's action order (``--setting`` and ``--task`` then name the
+envs, which a run's agent takes from its run). ``random:STEPS`` and ``agent:STEPS``
 train a fresh network here for STEPS env steps, on uniform random actions or on the ``--agent``'s;
 ``second-then-agent:STEPS`` on the ``--second-agent``'s for STEPS, then the ``--agent``'s for STEPS (a network that
 learned on a searching agent, then meets its agent spinning; ``--history`` sets how many frames per env its pairs
@@ -31,9 +35,12 @@ import numpy as np
 import torch as th
 
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
+from sb3_ar4e.envs import SETTINGS
 from sb3_ar4e.experiments.builders import make_env
 from sb3_ar4e.experiments.checkpoints import checkpoint_name, load_checkpoint, resolve_checkpoint
+from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.coverage import DEFAULT_CELL_SIZE
+from sb3_ar4e.experiments.fields import TASKS
 from sb3_ar4e.experiments.run_dir import read_run_config
 
 Policy = Callable[[np.ndarray, object, np.ndarray], tuple[np.ndarray, object]]
@@ -45,8 +52,10 @@ def checkpoint_of(spec: str) -> tuple[Path, Path]:
     return Path(run), resolve_checkpoint(Path(run) / "checkpoints" / checkpoint_name(int(step)) if step else run)
 
 
-def agent_policy(spec: str) -> Policy:
-    """The sampled actions of a run's checkpointed agent, its LSTM state carried."""
+def agent_policy(spec: str, rng: np.random.Generator, n_envs: int) -> Policy:
+    """The sampled actions of a run's checkpointed agent, its LSTM state carried, or of ``random:P0,P1,...``."""
+    if spec.startswith("random:"):
+        return random_policy([float(p) for p in spec.removeprefix("random:").split(",")], rng, n_envs)
     run, folder = checkpoint_of(spec)
     model, _ = load_checkpoint(folder, read_run_config(run), None, None, restore_rng=False)
     return lambda obs, state, starts: model.predict(obs, state=state, episode_start=starts, deterministic=False)
@@ -62,7 +71,7 @@ def step_factor(novelty: EpisodicReachability, venv, actions: np.ndarray):  # no
     """Step the envs and score s_t+1 (the terminal frame at an episode's end)."""
     obs, _, dones, infos = venv.step(actions)
     frames = np.stack([info["terminal_observation"] if d else o for o, d, info in zip(obs, dones, infos, strict=True)])
-    return obs, dones, infos, novelty.factor(novelty.codes(None, frames), np.flatnonzero(dones))
+    return obs, dones, infos, novelty.factor(novelty.codes(None, frames, actions=actions), np.flatnonzero(dones))
 
 
 def trained_on(venv, policies: list[Policy], steps: int, seed: int, **settings: int) -> EpisodicReachability:  # noqa: ANN001
@@ -70,7 +79,7 @@ def trained_on(venv, policies: list[Policy], steps: int, seed: int, **settings: 
     of each policy's episodes in turn, ``steps`` env steps each.
 
     :param settings: further :class:`EpisodicReachability` settings (``reachable_steps``, ``unreachable_steps``,
-        ``history``, ``revisit_share``)
+        ``history``, ``revisit_share``, ``moving_actions``)
     """
     novelty = EpisodicReachability(updates=4, learning_rate=1e-3, seed=seed, **settings)
     for policy in policies:
@@ -125,14 +134,28 @@ def main() -> None:
         help="RUN[:STEP] whose network scores, or random:STEPS / agent:STEPS / second-then-agent:STEPS (trained "
         "here on uniform actions / on the agent's / on the second agent's, then the agent's)",
     )
-    parser.add_argument("--agent", required=True, help="RUN[:STEP]: its agent, and its setting the envs'")
-    parser.add_argument("--second-agent", help="RUN[:STEP] of another agent to score on the same setting")
+    parser.add_argument(
+        "--agent",
+        required=True,
+        help="RUN[:STEP]: its agent, and its setting the envs'; or random:P0,P1,... (a scripted agent)",
+    )
+    parser.add_argument("--second-agent", help="RUN[:STEP] or random:P0,P1,... of another agent to score")
+    parser.add_argument(
+        "--setting", choices=SETTINGS, default="sparse", help="the envs' setting for a scripted --agent"
+    )
+    parser.add_argument("--task", choices=TASKS, default="mywayhome", help="the envs' task for a scripted --agent")
     parser.add_argument("--episodes", type=int, default=1, help="episodes per env and policy (8 envs)")
     parser.add_argument("--seed", type=int, default=4242, help="seed of the envs and the random policies")
     parser.add_argument("--reachable-steps", type=int, default=5, help="k of a network trained here")
     parser.add_argument("--unreachable-steps", type=int, default=25, help="its negatives' least gap")
     parser.add_argument("--history", type=int, default=300, help="frames per env its pairs come from")
     parser.add_argument("--revisit-share", type=float, help="its revisit_share (default: none, no revisits relabelled)")
+    parser.add_argument(
+        "--moving-actions",
+        type=int,
+        nargs="+",
+        help="its moving_actions: pairs are as far apart as their steps that took one (default: every step)",
+    )
     parser.add_argument(
         "--percentile",
         type=float,
@@ -145,11 +168,15 @@ def main() -> None:
     )
     args = parser.parse_args()
     th.set_num_threads(1)
-    agent_run, _ = checkpoint_of(args.agent)
-    venv = make_env(read_run_config(agent_run), None, 8, args.seed)
+    if args.agent.startswith("random:"):
+        config = TrainConfig(setting=args.setting, task=args.task)
+    else:
+        config = read_run_config(checkpoint_of(args.agent)[0])
+    venv = make_env(config, None, 8, args.seed)
     try:
         names = list(venv.get_attr("action_names", indices=[0])[0])
         rng = np.random.default_rng(args.seed)
+        agent, n_envs = (lambda spec: agent_policy(spec, rng, venv.num_envs)), venv.num_envs
         source, _, steps = args.novelty.partition(":")
         if source in ("random", "agent", "second-then-agent"):  # a network trained here
             if source == "second-then-agent" and not args.second_agent:
@@ -159,13 +186,14 @@ def main() -> None:
                 "unreachable_steps": args.unreachable_steps,
                 "history": args.history,
                 "revisit_share": args.revisit_share,
+                "moving_actions": args.moving_actions,
             }
             if source == "random":
-                teachers = [random_policy([1.0] * len(names), rng, venv.num_envs)]
+                teachers = [random_policy([1.0] * len(names), rng, n_envs)]
             elif source == "agent":
-                teachers = [agent_policy(args.agent)]
+                teachers = [agent(args.agent)]
             else:
-                teachers = [agent_policy(args.second_agent), agent_policy(args.agent)]
+                teachers = [agent(args.second_agent), agent(args.agent)]
             novelty = trained_on(venv, teachers, int(steps), args.seed, **settings)
         else:
             novelty = EpisodicReachability()
@@ -176,13 +204,13 @@ def main() -> None:
         if args.pay is not None:
             novelty.pay = args.pay
         forward = [0.5 if n == "MOVE_FORWARD" else 0.25 if n.startswith("TURN") else 0.0 for n in names]
-        policies = {"agent": agent_policy(args.agent)}
+        policies = {"agent": agent(args.agent)}
         if args.second_agent:
-            policies["second agent"] = agent_policy(args.second_agent)
+            policies["second agent"] = agent(args.second_agent)
         policies |= {
-            "uniform random": random_policy([1.0] * len(names), rng, venv.num_envs),
-            "forward-biased": random_policy(forward, rng, venv.num_envs),
-            "left only": lambda obs, state, starts: (np.full(venv.num_envs, names.index("TURN_LEFT")), None),
+            "uniform random": random_policy([1.0] * len(names), rng, n_envs),
+            "forward-biased": random_policy(forward, rng, n_envs),
+            "left only": lambda obs, state, starts: (np.full(n_envs, names.index("TURN_LEFT")), None),
         }
         print(f"novelty {args.novelty} | agent {args.agent} | second agent {args.second_agent}")
         print("| policy | factor per step | episode length | cells per episode | " + " | ".join(names) + " |")

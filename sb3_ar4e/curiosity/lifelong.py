@@ -223,6 +223,7 @@ class EpisodicAndLifelong:
         frames: np.ndarray,
         channels_first: bool = True,
         positions: np.ndarray | None = None,
+        actions: np.ndarray | None = None,
     ) -> Any:
         """The episodic factor's codes of s_t+1; the lifelong factor's ``alpha`` of the same frames is kept for
         :meth:`factor`.
@@ -231,6 +232,7 @@ class EpisodicAndLifelong:
         :param frames: s_t+1 of every env, (B, C, H, W) or (B, H, W, C), uint8
         :param channels_first: the frames' layout
         :param positions: each env's position, for the ``"position"`` code
+        :param actions: a_t of every env, for reachability's ``moving_actions``
         """
         frames = np.asarray(frames)
         if frames.ndim != 4:
@@ -238,7 +240,7 @@ class EpisodicAndLifelong:
                 f"the lifelong novelty needs image batches (B, C, H, W) or (B, H, W, C), got {frames.shape}"
             )
         self._alpha = self.lifelong.modulator(frames if channels_first else frames.transpose(0, 3, 1, 2))
-        return self.episodic.codes(features, frames, channels_first, positions)
+        return self.episodic.codes(features, frames, channels_first, positions, actions)
 
     def factor(self, codes: Any, done_rows: np.ndarray) -> np.ndarray:
         """The episodic factor of the step times ``alpha``.

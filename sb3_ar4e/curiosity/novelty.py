@@ -104,6 +104,7 @@ class EpisodicNovelty:
         frames: np.ndarray,
         channels_first: bool = True,
         positions: np.ndarray | None = None,
+        actions: np.ndarray | None = None,
     ) -> list[bytes]:
         """The coarse code of each state.
 
@@ -111,6 +112,7 @@ class EpisodicNovelty:
         :param frames: the states' frames, (B, C, H, W) or (B, H, W, C), 0-255 (for the ``"frame"`` code)
         :param channels_first: the frames' layout
         :param positions: the states' (x, y) map positions, shape (B, 2) (needed for the ``"position"`` code)
+        :param actions: unused (reachability's ``moving_actions`` needs them)
         :return: one hashable code per state
         """
         if self.code == "position":

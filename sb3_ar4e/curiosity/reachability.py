@@ -20,6 +20,7 @@ The default values follow our reading of the EC paper; they were not checked aga
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -90,6 +91,10 @@ class EpisodicReachability:
         ``reachable_steps`` of its earlier one: their mean squared pixel difference is below this share of the
         batch's median over its negative pairs. The agent came back to where it was, however many steps later
         (a full turn in place takes about 26 MyWayHome steps, past ``unreachable_steps``)
+    :param moving_actions: None, or the indices of the actions that can move the agent (MyWayHome and the maze:
+        ``[0]``, MOVE_FORWARD): pairs are then as many steps apart as they hold steps that took one of these, so
+        that every view of a spot the agent turns on is within reach of the others (needs the actions in
+        :meth:`codes`)
     """
 
     #: what the factor can pay
@@ -117,6 +122,7 @@ class EpisodicReachability:
         landmark_start_updates: int = 500,
         pay: str = "similarity",
         revisit_share: float | None = None,
+        moving_actions: Sequence[int] | None = None,
     ) -> None:
         if memory_capacity < 1:
             raise ValueError(f"memory_capacity must be at least 1, got {memory_capacity}")
@@ -131,6 +137,10 @@ class EpisodicReachability:
             )
         if revisit_share is not None and not revisit_share > 0:
             raise ValueError(f"revisit_share must be None or above 0, got {revisit_share}")
+        if moving_actions is not None:
+            moving_actions = tuple(moving_actions)
+            if not moving_actions or not all(isinstance(a, int | np.integer) and a >= 0 for a in moving_actions):
+                raise ValueError(f"moving_actions must be None or action indices (ints >= 0), got {moving_actions!r}")
         if pay not in self.PAYS:
             raise ValueError(f"pay must be one of {self.PAYS}, got {pay!r}")
         if train_interval < 1 or batch_size < 2 or updates < 0:
@@ -142,6 +152,7 @@ class EpisodicReachability:
         self.reachable_steps, self.unreachable_steps, self.history = reachable_steps, unreachable_steps, history
         self.train_interval, self.batch_size, self.updates = train_interval, batch_size, updates
         self.learning_rate, self.seed, self.pay, self.revisit_share = learning_rate, seed, pay, revisit_share
+        self.moving_actions = moving_actions
         self.network: ReachabilityNetwork | None = None
         self.optimizer: th.optim.Adam | None = None
         self.n_updates = 0
@@ -169,6 +180,7 @@ class EpisodicReachability:
             self.revisit_share,
             self._rng,
             self._statistics,
+            self.moving_actions,
         )
         self._memory: th.Tensor | None = None  # (n_envs, capacity, d) embeddings
         self._projection: th.Tensor | None = None  # their memory-side projections
@@ -190,6 +202,7 @@ class EpisodicReachability:
         frames: np.ndarray,
         channels_first: bool = True,
         positions: np.ndarray | None = None,
+        actions: np.ndarray | None = None,
     ) -> th.Tensor:
         """Record the frames for training and embed them.
 
@@ -197,6 +210,7 @@ class EpisodicReachability:
         :param frames: s_t+1 of every env, (B, C, H, W) or (B, H, W, C), uint8 0-255
         :param channels_first: the frames' layout
         :param positions: unused
+        :param actions: a_t of every env, shape (B,) (needed with ``moving_actions``)
         :return: the embeddings, shape (B, d)
         """
         frames = np.asarray(frames)
@@ -210,7 +224,9 @@ class EpisodicReachability:
             self._build(frames.shape[1:])
         elif frames.shape[1:] != self.frame_shape:
             raise ValueError(f"reachability was built for frames {self.frame_shape}, got {frames.shape[1:]}")
-        self._recent.record(frames)  # :meth:`factor` numbers the episodes, so that no training pair crosses an end
+        self._recent.record(
+            frames, actions
+        )  # :meth:`factor` numbers the episodes, so that no training pair crosses an end
         self._frames_of_codes = frames
         with th.no_grad():
             return self.network.embedding(_to_float(frames))

@@ -1,5 +1,6 @@
 """The frames a reachability network learns from: each env's recent frames, and pairs of them labelled by how
-many steps apart they lie in one episode."""
+many steps apart they lie in one episode (or, with ``moving_actions``, how many of those steps could move the
+agent)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,8 @@ class RecentFrames:
     :param unreachable_steps: pairs at least this many steps apart are the negatives
     :param revisit_share: None, or relabel a negative pair positive where its later frame nearly repeats one
         within ``reachable_steps`` of its earlier (see :class:`~sb3_ar4e.curiosity.reachability.EpisodicReachability`)
+    :param moving_actions: None (every step counts), or the actions that can move the agent: pairs are then as far
+        apart as the steps between them that took one of these, so the views of a turn in place are one place
     :param rng: the pair draws' generator (the owner's, so that a checkpoint's RNG state covers them)
     :param statistics: where the share of relabelled negatives goes, as ``revisits``
     """
@@ -29,29 +32,42 @@ class RecentFrames:
         revisit_share: float | None,
         rng: np.random.Generator,
         statistics: MeansSincePop,
+        moving_actions: tuple[int, ...] | None = None,
     ) -> None:
         self.history, self.reachable_steps, self.unreachable_steps = history, reachable_steps, unreachable_steps
         self.revisit_share, self._rng, self._statistics = revisit_share, rng, statistics
+        self.moving_actions = None if moving_actions is None else np.asarray(moving_actions, dtype=np.int64)
         self._frames: np.ndarray | None = None  # (n_envs, history, C, H, W) uint8, a ring per env
         self._episode: np.ndarray | None = None  # (n_envs, history) episode number of each slot, -1 empty
+        self._moves: np.ndarray | None = None  # (n_envs, history) steps that counted, from the episode's start
         self._written = np.zeros(0, dtype=np.int64)  # frames written per env so far
         self._episode_number = np.zeros(0, dtype=np.int64)
 
-    def record(self, frames: np.ndarray) -> None:
+    def record(self, frames: np.ndarray, actions: np.ndarray | None = None) -> None:
         """Append each env's frame to its ring.
 
         :param frames: one frame per env, (n_envs, C, H, W) uint8
+        :param actions: the actions that led to them, (n_envs,) (needed with ``moving_actions``)
         """
         n_envs = len(frames)
         if self._frames is None or len(self._frames) != n_envs:
             self._frames = np.zeros((n_envs, self.history, *frames.shape[1:]), dtype=np.uint8)
             self._episode = np.full((n_envs, self.history), -1, dtype=np.int64)
+            self._moves = np.zeros((n_envs, self.history), dtype=np.int64)
             self._written = np.zeros(n_envs, dtype=np.int64)
             self._episode_number = np.zeros(n_envs, dtype=np.int64)
+            self._moves_so_far = np.zeros(n_envs, dtype=np.int64)
+        if self.moving_actions is None:
+            self._moves_so_far += 1
+        elif actions is None:
+            raise ValueError("moving_actions counts the steps that moved the agent: pass the actions to record()")
+        else:
+            self._moves_so_far += np.isin(np.asarray(actions).reshape(n_envs), self.moving_actions)
         slots = self._written % self.history
         rows = np.arange(n_envs)
         self._frames[rows, slots] = frames
         self._episode[rows, slots] = self._episode_number
+        self._moves[rows, slots] = self._moves_so_far
         self._written += 1
 
     def end_episodes(self, rows: np.ndarray) -> None:
@@ -61,11 +77,13 @@ class RecentFrames:
         """
         if len(self._episode_number):
             self._episode_number[rows] += 1
+            self._moves_so_far[rows] = 0
 
     def sample_pairs(self, count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """Pairs of recent frames from one env and episode: half at most ``reachable_steps`` apart (label 1),
         half at least ``unreachable_steps`` apart (label 0, or 1 where ``revisit_share`` finds a revisit), in a
-        random order within each pair.
+        random order within each pair. With ``moving_actions`` the distance counts only the steps that took one
+        of them, and the positives are drawn from any gap the history holds.
 
         :param count: pairs wanted
         :return: (first frames, second frames, labels), or None while no env has a long enough episode
@@ -73,10 +91,13 @@ class RecentFrames:
         if self._frames is None:
             return None
         n_envs = len(self._frames)
+        every_step = self.moving_actions is None
+        # a pair within reach by moves may lie any number of steps apart; most such draws are too far, so draw more
+        positive_high, candidates = (self.reachable_steps, 8) if every_step else (self.history - 1, 32)
         firsts, seconds, labels = [], [], []
-        for label, low, high in ((1, 1, self.reachable_steps), (0, self.unreachable_steps, self.history - 1)):
+        for label, low, high in ((1, 1, positive_high), (0, self.unreachable_steps, self.history - 1)):
             # draw more candidates than needed, keep those inside one episode's recorded frames
-            envs = self._rng.integers(n_envs, size=8 * count)
+            envs = self._rng.integers(n_envs, size=candidates * count)
             newest = self._written[envs] - 1
             # gaps and ends within the frames recorded so far: the same draws once the ring is full, and pairs
             # from a short history (a run's start, a resume) instead of candidates that all fall outside it
@@ -86,8 +107,11 @@ class RecentFrames:
             starts = ends - gaps
             valid = starts > newest - recorded  # the start inside the recorded frames too (the ends are)
             envs, starts, ends = envs[valid], starts[valid], ends[valid]
-            same = self._episode[envs, starts % self.history] == self._episode[envs, ends % self.history]
-            envs, starts, ends = envs[same][: count // 2], starts[same][: count // 2], ends[same][: count // 2]
+            keep = self._episode[envs, starts % self.history] == self._episode[envs, ends % self.history]
+            if not every_step:
+                moves = self._moves[envs, ends % self.history] - self._moves[envs, starts % self.history]
+                keep &= moves <= self.reachable_steps if label else moves >= self.unreachable_steps
+            envs, starts, ends = envs[keep][: count // 2], starts[keep][: count // 2], ends[keep][: count // 2]
             if len(envs) == 0:
                 return None
             pair_labels = np.full(len(envs), float(label), dtype=np.float32)

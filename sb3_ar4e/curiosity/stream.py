@@ -77,7 +77,8 @@ class IntrinsicRewardStream:
             factor = None
             if self.novelty is not None:
                 features = module.features(next_encoded).float().cpu().numpy() if self.novelty.code == "phi" else None
-                codes = self.novelty.codes(features, next_observations, module.layout.channels_first, positions)
+                channels_first = module.layout.channels_first
+                codes = self.novelty.codes(features, next_observations, channels_first, positions, actions)
                 factor = self.novelty.factor(codes, done_rows)
             if len(done_rows):
                 rows = th.as_tensor(done_rows, device=module.device)
