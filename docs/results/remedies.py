@@ -206,7 +206,7 @@ def success_figure(path: Path, prefixes: tuple[str, ...], window: int = 100_000)
         style = {
             "color": f"C{prefixes.index(arm) % 10}",
             "linestyle": ("-", "--", ":", "-.")[drawn.get(arm, 0) % 4],
-            "marker": "o",
+            "marker": ("o", "s", "^")[drawn.get(arm, 0) // 4 % 3],  # a fifth seed of an arm gets other marks
             "markersize": 3,
         }
         drawn[arm] = drawn.get(arm, 0) + 1
