@@ -224,9 +224,8 @@ class EpisodicReachability:
             self._build(frames.shape[1:])
         elif frames.shape[1:] != self.frame_shape:
             raise ValueError(f"reachability was built for frames {self.frame_shape}, got {frames.shape[1:]}")
-        self._recent.record(
-            frames, actions
-        )  # :meth:`factor` numbers the episodes, so that no training pair crosses an end
+        # :meth:`factor` numbers the episodes, so that no training pair crosses an end
+        self._recent.record(frames, actions)
         self._frames_of_codes = frames
         with th.no_grad():
             return self.network.embedding(_to_float(frames))

@@ -42,6 +42,7 @@ class RecentFrames:
         self._moves: np.ndarray | None = None  # (n_envs, history) steps that counted, from the episode's start
         self._written = np.zeros(0, dtype=np.int64)  # frames written per env so far
         self._episode_number = np.zeros(0, dtype=np.int64)
+        self._moves_so_far = np.zeros(0, dtype=np.int64)  # per env, in its current episode
 
     def record(self, frames: np.ndarray, actions: np.ndarray | None = None) -> None:
         """Append each env's frame to its ring.
@@ -60,7 +61,10 @@ class RecentFrames:
         if self.moving_actions is None:
             self._moves_so_far += 1
         elif actions is None:
-            raise ValueError("moving_actions counts the steps that moved the agent: pass the actions to record()")
+            raise ValueError(
+                "moving_actions counts the steps that took a moving action: pass each step's actions "
+                "(EpisodicReachability.codes(..., actions=...))"
+            )
         else:
             self._moves_so_far += np.isin(np.asarray(actions).reshape(n_envs), self.moving_actions)
         slots = self._written % self.history

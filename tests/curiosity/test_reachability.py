@@ -94,7 +94,7 @@ def test_moving_actions_count_only_the_steps_that_moved_so_a_turn_in_place_keeps
     for _ in range(100):  # turning in place: no pair is ever 10 moves apart, so there is nothing to learn "far" from
         spinner.codes(None, np.zeros((1, 1, 4, 4), np.uint8), actions=np.array([1]))
     assert spinner.sample_pairs(64) is None
-    with pytest.raises(ValueError, match="pass the actions to record"):
+    with pytest.raises(ValueError, match="pass each step's actions"):
         spinner.codes(None, np.zeros((1, 1, 4, 4), np.uint8))
     with pytest.raises(ValueError, match=r"moving_actions must be None or action indices \(ints >= 0\), got \(\)"):
         EpisodicReachability(moving_actions=[])
