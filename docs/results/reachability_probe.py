@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -176,7 +177,8 @@ def main() -> None:
     try:
         names = list(venv.get_attr("action_names", indices=[0])[0])
         rng = np.random.default_rng(args.seed)
-        agent, n_envs = (lambda spec: agent_policy(spec, rng, venv.num_envs)), venv.num_envs
+        n_envs = venv.num_envs
+        agent = partial(agent_policy, rng=rng, n_envs=n_envs)
         source, _, steps = args.novelty.partition(":")
         if source in ("random", "agent", "second-then-agent"):  # a network trained here
             if source == "second-then-agent" and not args.second_agent:

@@ -39,7 +39,7 @@ class RecentFrames:
         self.moving_actions = None if moving_actions is None else np.asarray(moving_actions, dtype=np.int64)
         self._frames: np.ndarray | None = None  # (n_envs, history, C, H, W) uint8, a ring per env
         self._episode: np.ndarray | None = None  # (n_envs, history) episode number of each slot, -1 empty
-        self._moves: np.ndarray | None = None  # (n_envs, history) steps that counted, from the episode's start
+        self._moves: np.ndarray | None = None  # (n_envs, history) moving steps from the episode's start
         self._written = np.zeros(0, dtype=np.int64)  # frames written per env so far
         self._episode_number = np.zeros(0, dtype=np.int64)
         self._moves_so_far = np.zeros(0, dtype=np.int64)  # per env, in its current episode
@@ -58,20 +58,18 @@ class RecentFrames:
             self._written = np.zeros(n_envs, dtype=np.int64)
             self._episode_number = np.zeros(n_envs, dtype=np.int64)
             self._moves_so_far = np.zeros(n_envs, dtype=np.int64)
-        if self.moving_actions is None:
-            self._moves_so_far += 1
-        elif actions is None:
+        if self.moving_actions is not None and actions is None:
             raise ValueError(
                 "moving_actions counts the steps that took a moving action: pass each step's actions "
                 "(EpisodicReachability.codes(..., actions=...))"
             )
-        else:
-            self._moves_so_far += np.isin(np.asarray(actions).reshape(n_envs), self.moving_actions)
         slots = self._written % self.history
         rows = np.arange(n_envs)
         self._frames[rows, slots] = frames
         self._episode[rows, slots] = self._episode_number
-        self._moves[rows, slots] = self._moves_so_far
+        if self.moving_actions is not None:  # without them a pair's distance is its gap in steps: nothing to count
+            self._moves_so_far += np.isin(np.asarray(actions).reshape(n_envs), self.moving_actions)
+            self._moves[rows, slots] = self._moves_so_far
         self._written += 1
 
     def end_episodes(self, rows: np.ndarray) -> None:
