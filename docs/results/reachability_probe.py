@@ -13,6 +13,7 @@ on the same setting: a run's own agent, a second agent, uniform random, forward-
     python docs/results/reachability_probe.py --novelty RUN --agent RUN --pay visits   # 1 / sqrt(an entry's visits)
     python docs/results/reachability_probe.py --novelty second-then-agent:20000 --agent random:0.1,0.15,0.75,0 \
         --second-agent random:0.5,0.25,0.25,0 --setting very_sparse --moving-actions 0   # scripted agents, moves
+    python docs/results/reachability_probe.py ... --moving-actions 0 --moves-for negatives   # only negatives in moves
 
 RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest; ``random:P0,P1,...`` a scripted agent that
 draws each action with these probabilities, in the env's action order (``--setting`` and ``--task`` then name the
@@ -80,7 +81,7 @@ def trained_on(venv, policies: list[Policy], steps: int, seed: int, **settings: 
     of each policy's episodes in turn, ``steps`` env steps each.
 
     :param settings: further :class:`EpisodicReachability` settings (``reachable_steps``, ``unreachable_steps``,
-        ``history``, ``revisit_share``, ``moving_actions``)
+        ``history``, ``revisit_share``, ``moving_actions``, ``moves_for``)
     """
     novelty = EpisodicReachability(updates=4, learning_rate=1e-3, seed=seed, **settings)
     for policy in policies:
@@ -158,6 +159,12 @@ def main() -> None:
         help="its moving_actions: pairs are as far apart as their steps that took one (default: every step)",
     )
     parser.add_argument(
+        "--moves-for",
+        choices=EpisodicReachability.MOVES_FOR,
+        default="both",
+        help="with --moving-actions, the labels counted in moves: both, or only the negatives (default: both)",
+    )
+    parser.add_argument(
         "--percentile",
         type=float,
         help="score with this percentile of the memory's similarities (default: the network's own, 90)",
@@ -189,6 +196,7 @@ def main() -> None:
                 "history": args.history,
                 "revisit_share": args.revisit_share,
                 "moving_actions": args.moving_actions,
+                "moves_for": args.moves_for,
             }
             if source == "random":
                 teachers = [random_policy([1.0] * len(names), rng, n_envs)]

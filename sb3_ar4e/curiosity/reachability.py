@@ -95,10 +95,15 @@ class EpisodicReachability:
         ``[0]``, MOVE_FORWARD): pairs are then as many steps apart as they hold steps that took one of these, so
         that every view of a spot the agent turns on is within reach of the others (needs the actions in
         :meth:`codes`)
+    :param moves_for: with ``moving_actions``, which labels count moves: ``"both"``, or ``"negatives"``, where
+        positives stay at most ``reachable_steps`` steps apart and negatives need ``unreachable_steps`` moves, so
+        that a turn in place gives no pair at all between its far views rather than calling them near
     """
 
     #: what the factor can pay
     PAYS = ("similarity", "visits")
+    #: which pair labels ``moving_actions`` counts in moves
+    MOVES_FOR = ("both", "negatives")
 
     code = "reachability"
     #: the network and its optimiser are part of a run's state (a checkpoint saves them)
@@ -123,6 +128,7 @@ class EpisodicReachability:
         pay: str = "similarity",
         revisit_share: float | None = None,
         moving_actions: Sequence[int] | None = None,
+        moves_for: str = "both",
     ) -> None:
         if memory_capacity < 1:
             raise ValueError(f"memory_capacity must be at least 1, got {memory_capacity}")
@@ -141,6 +147,8 @@ class EpisodicReachability:
             moving_actions = tuple(moving_actions)
             if not moving_actions or not all(isinstance(a, int | np.integer) and a >= 0 for a in moving_actions):
                 raise ValueError(f"moving_actions must be None or action indices (ints >= 0), got {moving_actions!r}")
+        if moves_for not in self.MOVES_FOR:
+            raise ValueError(f"moves_for must be one of {self.MOVES_FOR}, got {moves_for!r}")
         if pay not in self.PAYS:
             raise ValueError(f"pay must be one of {self.PAYS}, got {pay!r}")
         if train_interval < 1 or batch_size < 2 or updates < 0:
@@ -152,7 +160,7 @@ class EpisodicReachability:
         self.reachable_steps, self.unreachable_steps, self.history = reachable_steps, unreachable_steps, history
         self.train_interval, self.batch_size, self.updates = train_interval, batch_size, updates
         self.learning_rate, self.seed, self.pay, self.revisit_share = learning_rate, seed, pay, revisit_share
-        self.moving_actions = moving_actions
+        self.moving_actions, self.moves_for = moving_actions, moves_for
         self.network: ReachabilityNetwork | None = None
         self.optimizer: th.optim.Adam | None = None
         self.n_updates = 0
@@ -181,6 +189,7 @@ class EpisodicReachability:
             self._rng,
             self._statistics,
             self.moving_actions,
+            self.moves_for,
         )
         self._memory: th.Tensor | None = None  # (n_envs, capacity, d) embeddings
         self._projection: th.Tensor | None = None  # their memory-side projections

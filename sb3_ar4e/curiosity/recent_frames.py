@@ -20,6 +20,9 @@ class RecentFrames:
         within ``reachable_steps`` of its earlier (see :class:`~sb3_ar4e.curiosity.reachability.EpisodicReachability`)
     :param moving_actions: None (every step counts), or the actions that can move the agent: pairs are then as far
         apart as the steps between them that took one of these, so the views of a turn in place are one place
+    :param moves_for: with ``moving_actions``, ``"both"`` labels: positives are at most ``reachable_steps`` moves
+        apart, negatives at least ``unreachable_steps``; ``"negatives"``: positives stay at most ``reachable_steps``
+        steps apart, so a pair is labelled only where steps and moves agree
     :param rng: the pair draws' generator (the owner's, so that a checkpoint's RNG state covers them)
     :param statistics: where the share of relabelled negatives goes, as ``revisits``
     """
@@ -33,10 +36,12 @@ class RecentFrames:
         rng: np.random.Generator,
         statistics: MeansSincePop,
         moving_actions: tuple[int, ...] | None = None,
+        moves_for: str = "both",
     ) -> None:
         self.history, self.reachable_steps, self.unreachable_steps = history, reachable_steps, unreachable_steps
         self.revisit_share, self._rng, self._statistics = revisit_share, rng, statistics
         self.moving_actions = None if moving_actions is None else np.asarray(moving_actions, dtype=np.int64)
+        self.moves_for = moves_for
         self._frames: np.ndarray | None = None  # (n_envs, history, C, H, W) uint8, a ring per env
         self._episode: np.ndarray | None = None  # (n_envs, history) episode number of each slot, -1 empty
         self._moves: np.ndarray | None = None  # (n_envs, history) moving steps from the episode's start
@@ -85,7 +90,8 @@ class RecentFrames:
         """Pairs of recent frames from one env and episode: half at most ``reachable_steps`` apart (label 1),
         half at least ``unreachable_steps`` apart (label 0, or 1 where ``revisit_share`` finds a revisit), in a
         random order within each pair. With ``moving_actions`` the distance counts only the steps that took one
-        of them, and the positives are drawn from any gap the history holds.
+        of them (the negatives' only, with ``moves_for="negatives"``), and positives counted in moves are drawn
+        from any gap the history holds.
 
         :param count: pairs wanted
         :return: (first frames, second frames, labels), or None while no env has a long enough episode
@@ -94,8 +100,10 @@ class RecentFrames:
             return None
         n_envs = len(self._frames)
         every_step = self.moving_actions is None
+        positives_in_moves = not every_step and self.moves_for == "both"
         # a pair within reach by moves may lie any number of steps apart; most such draws are too far, so draw more
-        positive_high, candidates = (self.reachable_steps, 8) if every_step else (self.history - 1, 32)
+        positive_high = self.history - 1 if positives_in_moves else self.reachable_steps
+        candidates = 8 if every_step else 32
         firsts, seconds, labels = [], [], []
         for label, low, high in ((1, 1, positive_high), (0, self.unreachable_steps, self.history - 1)):
             # draw more candidates than needed, keep those inside one episode's recorded frames
@@ -110,7 +118,7 @@ class RecentFrames:
             valid = starts > newest - recorded  # the start inside the recorded frames too (the ends are)
             envs, starts, ends = envs[valid], starts[valid], ends[valid]
             keep = self._episode[envs, starts % self.history] == self._episode[envs, ends % self.history]
-            if not every_step:
+            if (label == 0 and not every_step) or positives_in_moves:
                 moves = self._moves[envs, ends % self.history] - self._moves[envs, starts % self.history]
                 keep &= moves <= self.reachable_steps if label else moves >= self.unreachable_steps
             envs, starts, ends = envs[keep][: count // 2], starts[keep][: count // 2], ends[keep][: count // 2]

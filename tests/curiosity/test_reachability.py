@@ -100,6 +100,32 @@ def test_moving_actions_count_only_the_steps_that_moved_so_a_turn_in_place_keeps
         EpisodicReachability(moving_actions=[])
 
 
+def test_moves_for_negatives_labels_only_the_pairs_on_which_steps_and_moves_agree():
+    # the walker above: 7 turns at each place of the corridor, then a move forward
+    novelty = EpisodicReachability(
+        reachable_steps=3, unreachable_steps=10, history=250, updates=0, moving_actions=[0], moves_for="negatives"
+    )
+    for t in range(250):
+        place, heading = divmod(t, 8)
+        frame = np.zeros((1, 1, 4, 4), np.uint8)
+        frame[0, 0, 0, :2] = (place, heading)
+        novelty.factor(novelty.codes(None, frame, actions=np.array([0 if heading == 0 else 1])), NONE)
+    first, second, labels = novelty.sample_pairs(400)
+    assert (labels == 0).sum() == (labels == 1).sum() == 200
+    (place, heading), (other_place, other_heading) = first[:, 0, 0, :2].T.astype(int), second[:, 0, 0, :2].T
+    steps_apart = np.abs(8 * place + heading - 8 * other_place - other_heading)
+    assert steps_apart[labels == 1].max() <= 3  # the positives stay a few steps apart: the views of one turn
+    assert np.abs(place - other_place)[labels == 0].min() >= 10  # and the negatives ten places
+    spinner = EpisodicReachability(
+        reachable_steps=3, unreachable_steps=10, history=250, updates=0, moving_actions=[0], moves_for="negatives"
+    )
+    for _ in range(100):  # a turn in place: its far views are never called far, so there is no batch to learn from
+        spinner.codes(None, np.zeros((1, 1, 4, 4), np.uint8), actions=np.array([1]))
+    assert spinner.sample_pairs(64) is None
+    with pytest.raises(ValueError, match=r"moves_for must be one of \('both', 'negatives'\), got 'positives'"):
+        EpisodicReachability(moving_actions=[0], moves_for="positives")
+
+
 def test_a_history_shorter_than_the_ring_still_gives_a_full_batch():
     novelty = EpisodicReachability(updates=0)  # a ring of 300 frames, negatives 25 or more steps apart
     for x in range(40):  # one episode of 40 steps, as at a run's start or after a resume
