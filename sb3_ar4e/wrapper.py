@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -75,6 +76,10 @@ class AR4ERewardWrapper(VecEnvWrapper):
     :param success_fade: multiply r_i by ``max(0, 1 - s / success_fade)``, ``s`` the success share of the
         last 100 finished episodes (``info["is_success"]``): 1.0 fades curiosity linearly as the goal is
         found; a :class:`SuccessFade`; or None (default, no fade)
+    :param paid_actions: None (default: every transition earns r_i), or the indices of the actions whose
+        transitions earn it, r_i being 0 after any other: with ``[0]`` (MOVE_FORWARD in MyWayHome) a turn in
+        place, which shows a new view but reaches no new place, pays nothing. The module still trains on every
+        transition, and under ``normalize_reward="action"`` a paid action keeps its own running mean
     """
 
     def __init__(
@@ -90,6 +95,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         novelty_after_normalization: bool = False,
         total_reward_clip: float | None = None,
         success_fade: float | SuccessFade | None = None,
+        paid_actions: Sequence[int] | None = None,
     ) -> None:
         if not isinstance(venv, VecEnv):
             raise TypeError(
@@ -98,6 +104,15 @@ class AR4ERewardWrapper(VecEnvWrapper):
             )
         if total_reward_clip is not None and not total_reward_clip > 0:
             raise ValueError(f"total_reward_clip must be positive or None, got {total_reward_clip}")
+        n_actions = int(getattr(venv.action_space, "n", 0))
+        if paid_actions is not None:
+            paid_actions = tuple(paid_actions)
+            if not paid_actions or not all(
+                isinstance(a, int | np.integer) and 0 <= a < n_actions for a in paid_actions
+            ):
+                raise ValueError(
+                    f"paid_actions must be None or indices of the env's {n_actions} actions, got {paid_actions!r}"
+                )
         if intrinsic_only and extrinsic_only:
             raise ValueError("intrinsic_only and extrinsic_only exclude each other: pick one reward or neither")
         if module_kwargs is not None and isinstance(module, CuriosityModule):
@@ -131,6 +146,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
             success_fade = SuccessFade(success_fade)
         self.success_fade = success_fade
         self.intrinsic_only, self.extrinsic_only = intrinsic_only, extrinsic_only
+        self.paid_actions = None if paid_actions is None else np.asarray(paid_actions, dtype=np.int64)
         self.record_transitions = record_transitions
         self.recorder = TransitionRecorder(max_recorded_steps)
         self._observations: np.ndarray | None = None
@@ -138,7 +154,6 @@ class AR4ERewardWrapper(VecEnvWrapper):
         self._episode_intrinsic = np.zeros(self.num_envs, dtype=np.float64)
         self._reward_sums = np.zeros(2, dtype=np.float64)  # extrinsic, intrinsic since the last pop
         self._reward_count = 0
-        n_actions = int(getattr(venv.action_space, "n", 0))
         self._intrinsic_by_action = np.zeros((2, n_actions), dtype=np.float64)  # sums, counts since the pop
         self.defer_rewards = False
         self._deferred: list[_Step] = []
@@ -208,9 +223,11 @@ class AR4ERewardWrapper(VecEnvWrapper):
         )
         if step.intrinsic_scale != 1.0:
             intrinsic = intrinsic * np.float32(step.intrinsic_scale)
+        actions = step.actions.reshape(-1).astype(np.int64)
+        if self.paid_actions is not None:
+            intrinsic = np.where(np.isin(actions, self.paid_actions), intrinsic, np.float32(0.0))
         self._reward_sums += (step.extrinsic.sum(), intrinsic.sum())
         self._reward_count += len(intrinsic)
-        actions = step.actions.reshape(-1).astype(np.int64)
         np.add.at(self._intrinsic_by_action, (0, actions), intrinsic)
         np.add.at(self._intrinsic_by_action, (1, actions), 1.0)
         self._episode_intrinsic += intrinsic

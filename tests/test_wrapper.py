@@ -201,6 +201,26 @@ def test_intrinsic_reward_by_action_is_the_mean_of_each_actions_rewards(scripted
     assert np.isnan(env.pop_intrinsic_by_action()).all()  # popped
 
 
+def test_paid_actions_pay_r_i_after_those_actions_only_and_the_module_still_sees_every_transition(scripted_venv):
+    env = AR4ERewardWrapper(scripted_venv, paid_actions=[0, 2])
+    steps = run(env, 8)
+    obs, actions, next_obs = env.pop_transitions().batch()  # every transition, the unpaid ones too
+    np.testing.assert_array_equal(actions, np.concatenate([a for a, *_ in steps]))
+    intrinsic = np.concatenate([[info["intrinsic_reward"] for info in infos] for *_, infos in steps])
+    unpaid_reward = env.module.intrinsic_reward(obs, actions, next_obs)
+    paid_rows = np.isin(actions, [0, 2])
+    assert paid_rows.any() and not paid_rows.all() and (unpaid_reward > 0).all()
+    np.testing.assert_allclose(intrinsic[paid_rows], unpaid_reward[paid_rows], rtol=1e-4, atol=1e-8)
+    assert (intrinsic[~paid_rows] == 0).all()
+    rewards = np.concatenate([r for _, _, r, _, _ in steps])
+    np.testing.assert_allclose(rewards, actions + intrinsic, rtol=1e-5)  # the scripted env pays the action taken
+    means = env.pop_intrinsic_by_action()
+    assert means[1] == means[3] == 0.0 and means[0] > 0
+    for wrong in ([], [4], [0.5]):
+        with pytest.raises(ValueError, match=r"paid_actions must be None or indices of the env's 4 actions"):
+            AR4ERewardWrapper(scripted_venv, paid_actions=wrong)
+
+
 def test_episodic_novelty_divides_a_revisited_states_reward_by_the_root_of_its_visits(make_venv):
     module = AR4EModule(spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3)
     plain = AR4ERewardWrapper(make_venv(), module)
