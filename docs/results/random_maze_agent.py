@@ -11,6 +11,7 @@ import json
 import numpy as np
 
 from sb3_ar4e.envs.maze_env import MazeEnv
+from sb3_ar4e.experiments.signals import sigterm_as_interrupt
 
 
 def main() -> None:
@@ -41,4 +42,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with sigterm_as_interrupt():  # a killed probe closes its engines too
+        main()

@@ -44,6 +44,7 @@ from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.coverage import DEFAULT_CELL_SIZE
 from sb3_ar4e.experiments.fields import TASKS
 from sb3_ar4e.experiments.run_dir import read_run_config
+from sb3_ar4e.experiments.signals import sigterm_as_interrupt
 
 Policy = Callable[[np.ndarray, object, np.ndarray], tuple[np.ndarray, object]]
 
@@ -235,4 +236,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with sigterm_as_interrupt():  # a killed probe closes its engines too
+        main()
