@@ -66,45 +66,10 @@ def test_revisits_label_a_far_pair_positive_where_the_later_frame_repeats_one_ne
         EpisodicReachability(revisit_share=0)
 
 
-def test_moving_actions_count_only_the_steps_that_moved_so_a_turn_in_place_keeps_one_place():
-    # a walker that turns 7 times at each place of the corridor, then moves on: actions 1 (turn) and 0 (forward)
-    labelled = {}
-    for moving in (None, [0]):
-        novelty = EpisodicReachability(
-            reachable_steps=3, unreachable_steps=10, history=250, updates=0, moving_actions=moving
-        )
-        for t in range(250):
-            place, heading = divmod(t, 8)
-            frame = np.zeros((1, 1, 4, 4), np.uint8)
-            frame[0, 0, 0, :2] = (place, heading)
-            novelty.factor(novelty.codes(None, frame, actions=np.array([0 if heading == 0 else 1])), NONE)
-        first, second, labels = novelty.sample_pairs(400)
-        assert (labels == 0).sum() == (labels == 1).sum() == 200
-        (place, heading), (other_place, other_heading) = first[:, 0, 0, :2].T.astype(int), second[:, 0, 0, :2].T
-        places_apart = np.abs(place - other_place)
-        steps_apart = np.abs(8 * place + heading - 8 * other_place - other_heading)
-        labelled[str(moving)] = places_apart, steps_apart, labels
-    places_apart, steps_apart, labels = labelled["None"]
-    assert places_apart[labels == 0].min() <= 1  # by steps, two places side by side are "far"
-    assert steps_apart[labels == 1].max() <= 3  # and the views of one place more than 3 steps apart never "near"
-    places_apart, steps_apart, labels = labelled["[0]"]
-    assert places_apart[labels == 1].max() <= 3 and places_apart[labels == 0].min() >= 10
-    assert steps_apart[labels == 1].max() > 7  # views of one place a whole turn apart are "near"
-    spinner = EpisodicReachability(reachable_steps=3, unreachable_steps=10, history=250, updates=0, moving_actions=[0])
-    for _ in range(100):  # turning in place: no pair is ever 10 moves apart, so there is nothing to learn "far" from
-        spinner.codes(None, np.zeros((1, 1, 4, 4), np.uint8), actions=np.array([1]))
-    assert spinner.sample_pairs(64) is None
-    with pytest.raises(ValueError, match="pass each step's actions"):
-        spinner.codes(None, np.zeros((1, 1, 4, 4), np.uint8))
-    with pytest.raises(ValueError, match=r"moving_actions must be None or action indices \(ints >= 0\), got \(\)"):
-        EpisodicReachability(moving_actions=[])
-
-
-def test_moves_for_negatives_labels_only_the_pairs_on_which_steps_and_moves_agree():
-    # the walker above: 7 turns at each place of the corridor, then a move forward
-    novelty = EpisodicReachability(
-        reachable_steps=3, unreachable_steps=10, history=250, updates=0, moving_actions=[0], moves_for="negatives"
-    )
+def walker_pairs(**settings: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pairs drawn after a walker that turns 7 times at each place of a corridor, then moves on (actions 1, turn,
+    and 0, forward): how many places and how many steps apart each pair lies, and its label."""
+    novelty = EpisodicReachability(reachable_steps=3, unreachable_steps=10, history=250, updates=0, **settings)
     for t in range(250):
         place, heading = divmod(t, 8)
         frame = np.zeros((1, 1, 4, 4), np.uint8)
@@ -113,15 +78,38 @@ def test_moves_for_negatives_labels_only_the_pairs_on_which_steps_and_moves_agre
     first, second, labels = novelty.sample_pairs(400)
     assert (labels == 0).sum() == (labels == 1).sum() == 200
     (place, heading), (other_place, other_heading) = first[:, 0, 0, :2].T.astype(int), second[:, 0, 0, :2].T
-    steps_apart = np.abs(8 * place + heading - 8 * other_place - other_heading)
-    assert steps_apart[labels == 1].max() <= 3  # the positives stay a few steps apart: the views of one turn
-    assert np.abs(place - other_place)[labels == 0].min() >= 10  # and the negatives ten places
-    spinner = EpisodicReachability(
-        reachable_steps=3, unreachable_steps=10, history=250, updates=0, moving_actions=[0], moves_for="negatives"
-    )
-    for _ in range(100):  # a turn in place: its far views are never called far, so there is no batch to learn from
+    return np.abs(place - other_place), np.abs(8 * place + heading - 8 * other_place - other_heading), labels
+
+
+def spinner_pairs(**settings: object) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Pairs drawn after 100 turns in place (action 1)."""
+    spinner = EpisodicReachability(reachable_steps=3, unreachable_steps=10, history=250, updates=0, **settings)
+    for _ in range(100):
         spinner.codes(None, np.zeros((1, 1, 4, 4), np.uint8), actions=np.array([1]))
-    assert spinner.sample_pairs(64) is None
+    return spinner.sample_pairs(64)
+
+
+def test_moving_actions_count_only_the_steps_that_moved_so_a_turn_in_place_keeps_one_place():
+    places_apart, steps_apart, labels = walker_pairs(moving_actions=None)
+    assert places_apart[labels == 0].min() <= 1  # by steps, two places side by side are "far"
+    assert steps_apart[labels == 1].max() <= 3  # and the views of one place more than 3 steps apart never "near"
+    places_apart, steps_apart, labels = walker_pairs(moving_actions=[0])
+    assert places_apart[labels == 1].max() <= 3 and places_apart[labels == 0].min() >= 10
+    assert steps_apart[labels == 1].max() > 7  # views of one place a whole turn apart are "near"
+    # turning in place: no pair is ever 10 moves apart, so there is nothing to learn "far" from
+    assert spinner_pairs(moving_actions=[0]) is None
+    with pytest.raises(ValueError, match="pass each step's actions"):
+        EpisodicReachability(moving_actions=[0]).codes(None, np.zeros((1, 1, 4, 4), np.uint8))
+    with pytest.raises(ValueError, match=r"moving_actions must be None or action indices \(ints >= 0\), got \(\)"):
+        EpisodicReachability(moving_actions=[])
+
+
+def test_moves_for_negatives_labels_only_the_pairs_on_which_steps_and_moves_agree():
+    places_apart, steps_apart, labels = walker_pairs(moving_actions=[0], moves_for="negatives")
+    assert steps_apart[labels == 1].max() <= 3  # the positives stay a few steps apart: the views of one turn
+    assert places_apart[labels == 0].min() >= 10  # and the negatives ten places
+    # a turn in place: its far views are never called far, so there is no batch to learn from
+    assert spinner_pairs(moving_actions=[0], moves_for="negatives") is None
     with pytest.raises(ValueError, match=r"moves_for must be one of \('both', 'negatives'\), got 'positives'"):
         EpisodicReachability(moving_actions=[0], moves_for="positives")
 
