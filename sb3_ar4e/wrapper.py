@@ -15,6 +15,7 @@ from sb3_ar4e.curiosity.novelty import EpisodicNovelty, make_episodic_novelty
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
 from sb3_ar4e.curiosity.spaces import spaces_match
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
+from sb3_ar4e.novelty_ablation import ActionMeanReward
 from sb3_ar4e.success_fade import SuccessFade
 from sb3_ar4e.transitions import TransitionRecorder, Transitions
 
@@ -80,6 +81,9 @@ class AR4ERewardWrapper(VecEnvWrapper):
         transitions earn it, r_i being 0 after any other: with ``[0]`` (MOVE_FORWARD in MyWayHome) a turn in
         place, which shows a new view but reaches no new place, pays nothing. The module still trains on every
         transition, and under ``normalize_reward="action"`` a paid action keeps its own running mean
+    :param ablate_novelty: a control, not a remedy: pay each transition its action's running mean r_i instead of
+        its own (:class:`~sb3_ar4e.novelty_ablation.ActionMeanReward`), before the fade and ``paid_actions``, so the
+        actions are paid as much as with curiosity but a new place no more than a known one
     """
 
     def __init__(
@@ -96,6 +100,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         total_reward_clip: float | None = None,
         success_fade: float | SuccessFade | None = None,
         paid_actions: Sequence[int] | None = None,
+        ablate_novelty: bool = False,
     ) -> None:
         if not isinstance(venv, VecEnv):
             raise TypeError(
@@ -147,6 +152,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         self.success_fade = success_fade
         self.intrinsic_only, self.extrinsic_only = intrinsic_only, extrinsic_only
         self.paid_actions = None if paid_actions is None else np.asarray(paid_actions, dtype=np.int64)
+        self.novelty_ablation = ActionMeanReward(n_actions) if ablate_novelty else None
         self.record_transitions = record_transitions
         self.recorder = TransitionRecorder(max_recorded_steps)
         self._observations: np.ndarray | None = None
@@ -221,9 +227,11 @@ class AR4ERewardWrapper(VecEnvWrapper):
         intrinsic = self.reward_stream.step(
             step.observations, step.actions, step.next_observations, step.new_observations, step.done_rows, positions
         )
+        actions = step.actions.reshape(-1).astype(np.int64)
+        if self.novelty_ablation is not None:
+            intrinsic = self.novelty_ablation(intrinsic, actions)
         if step.intrinsic_scale != 1.0:
             intrinsic = intrinsic * np.float32(step.intrinsic_scale)
-        actions = step.actions.reshape(-1).astype(np.int64)
         if self.paid_actions is not None:
             intrinsic = np.where(np.isin(actions, self.paid_actions), intrinsic, np.float32(0.0))
         self._reward_sums += (step.extrinsic.sum(), intrinsic.sum())

@@ -221,6 +221,24 @@ def test_paid_actions_pay_r_i_after_those_actions_only_and_the_module_still_sees
             AR4ERewardWrapper(scripted_venv, paid_actions=wrong)
 
 
+def test_ablate_novelty_pays_each_transition_its_actions_running_mean_of_the_modules_r_i(make_venv):
+    module = AR4EModule(spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3)
+    plain = AR4ERewardWrapper(make_venv(), copy.deepcopy(module))
+    ablated = AR4ERewardWrapper(make_venv(), module, ablate_novelty=True, paid_actions=[0, 1, 2])
+    plain_steps, ablated_steps = run(plain, 6), run(ablated, 6)  # the same actions, the same frames
+    sums, counts = np.zeros(4), np.zeros(4)
+    for (actions, _, _, _, plain_infos), (_, _, rewards, _, infos) in zip(plain_steps, ablated_steps, strict=True):
+        own = np.array([info["intrinsic_reward"] for info in plain_infos])
+        np.add.at(sums, actions, own)
+        np.add.at(counts, actions, 1)
+        paid = np.array([info["intrinsic_reward"] for info in infos])
+        expected = np.where(actions == 3, 0.0, sums[actions] / counts[actions])  # then paid_actions zeroes action 3
+        np.testing.assert_allclose(paid, expected, rtol=1e-5)
+        np.testing.assert_allclose(rewards, actions + paid, rtol=1e-5)
+    own_all = np.concatenate([[info["intrinsic_reward"] for info in infos] for *_, infos in plain_steps])
+    assert np.unique(own_all).size == own_all.size  # the module's own r_i differs by state: the control evens it
+
+
 def test_episodic_novelty_divides_a_revisited_states_reward_by_the_root_of_its_visits(make_venv):
     module = AR4EModule(spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3)
     plain = AR4ERewardWrapper(make_venv(), module)

@@ -37,11 +37,15 @@ from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
 from sb3_ar4e.experiments.signals import interrupts_held
+from sb3_ar4e.novelty_ablation import ActionMeanReward
 from sb3_ar4e.success_fade import SuccessFade
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
 MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
 NOVELTY_FILE, FADE_FILE, SELF_IMITATION_FILE = "novelty.pt", "success_fade.pt", "self_imitation.npz"
+ABLATION_FILE = "novelty_ablation.pt"
+#: The curiosity wrapper's attributes that keep a run's state, when set, and the checkpoint file of each.
+WRAPPER_STATE_FILES = {"success_fade": FADE_FILE, "novelty_ablation": ABLATION_FILE}
 LATEST_FILE = "latest"
 
 
@@ -109,9 +113,8 @@ def save_checkpoint(
             novelty = novelty_with_state(model.get_env())
             if novelty is not None:
                 th.save(novelty.get_state(), tmp / NOVELTY_FILE)
-            fade = success_fade(model.get_env())
-            if fade is not None:
-                th.save(fade.get_state(), tmp / FADE_FILE)
+            for part, file_name in wrapper_state_parts(model.get_env()):
+                th.save(part.get_state(), tmp / file_name)
             if getattr(model, "self_imitation", None) is not None:
                 model.save_self_imitation_buffer(tmp / SELF_IMITATION_FILE)  # type: ignore[attr-defined]
             th.save(rng_state(), tmp / RNG_FILE)
@@ -135,13 +138,15 @@ def novelty_with_state(env: VecEnv | None) -> EpisodicNovelty | EpisodicReachabi
     return novelty if novelty is not None and novelty.keeps_run_state else None
 
 
-def success_fade(env: VecEnv | None) -> SuccessFade | None:
-    """The success fade of the env's curiosity wrapper, or None (its recent outcomes are part of a run's state).
+def wrapper_state_parts(env: VecEnv | None) -> list[tuple[SuccessFade | ActionMeanReward, str]]:
+    """The parts of the env's curiosity wrapper that keep a run's state (the success fade's recent outcomes, the
+    novelty ablation's means), each with its checkpoint file name; none for a run without curiosity.
 
     :param env: a VecEnv chain, or None
     """
     wrapper = _reward_wrapper(env)
-    return wrapper.success_fade if wrapper is not None else None
+    parts = ((getattr(wrapper, name, None), file_name) for name, file_name in WRAPPER_STATE_FILES.items())
+    return [(part, file_name) for part, file_name in parts if part is not None]
 
 
 def _reward_wrapper(env: VecEnv | None) -> AR4ERewardWrapper | None:
@@ -274,9 +279,9 @@ def load_checkpoint(
         if not (directory / NOVELTY_FILE).is_file():
             raise RunDirError(f"{directory} has no {NOVELTY_FILE}: its run's episodic factor kept no state")
         novelty.set_state(th.load(directory / NOVELTY_FILE, weights_only=False))
-    fade = success_fade(env)
-    if fade is not None and (directory / FADE_FILE).is_file():  # a checkpoint from before the fade: it starts anew
-        fade.set_state(th.load(directory / FADE_FILE, weights_only=False))
+    for part, file_name in wrapper_state_parts(env):
+        if (directory / file_name).is_file():  # a checkpoint from before the part was saved: it starts anew
+            part.set_state(th.load(directory / file_name, weights_only=False))
     # a checkpoint from before the buffer was saved, or an older one (only the latest keeps it): it starts empty
     if getattr(model, "self_imitation", None) is not None and (directory / SELF_IMITATION_FILE).is_file():
         model.load_self_imitation_buffer(directory / SELF_IMITATION_FILE)  # type: ignore[attr-defined]

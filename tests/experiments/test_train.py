@@ -36,6 +36,7 @@ from sb3_ar4e.experiments import (
 )
 from sb3_ar4e.experiments.builders import algorithm_class
 from sb3_ar4e.experiments.checkpoints import (
+    ABLATION_FILE,
     FADE_FILE,
     MODEL_FILE,
     MODULE_FILE,
@@ -555,6 +556,19 @@ def test_stacked_frames_reach_the_policy_and_the_module_and_survive_a_resume(tmp
     assert len(evaluate_run(run_dir, n_episodes=1, n_envs=1).successes) == 1
     with pytest.raises(ValueError, match="frame_stack must be at least 1"):
         tiny_config(tmp_path, frame_stack=0)
+
+
+def test_the_novelty_ablations_means_are_checkpointed_and_resumed(tmp_path):
+    config = tiny_config(tmp_path, total_timesteps=80, wrapper_kwargs={"ablate_novelty": True})
+    run_dir = train(config, progress="none")
+
+    def counted() -> int:
+        means = th.load(latest_checkpoint(run_dir) / ABLATION_FILE, weights_only=False)["means"]
+        return sum(mean["count"] for mean in means)
+
+    assert counted() == 80  # every transition of both envs, whichever action
+    train(dataclasses.replace(config, total_timesteps=200), run_dir, resume=True, progress="none")
+    assert counted() == 200  # the resumed run went on from the saved means, not from none
 
 
 def test_the_success_fades_outcomes_are_checkpointed_and_resumed(tmp_path):
