@@ -34,7 +34,7 @@ class ActionMeanReward:
         """
         for action in np.unique(actions):
             self.means[action].update(intrinsic[actions == action])
-        return np.array([self.means[a].mean for a in actions], dtype=np.float32)
+        return np.array([mean.mean for mean in self.means], dtype=np.float32)[actions]
 
     def get_state(self) -> dict[str, Any]:
         """Each action's mean and count, to save with a checkpoint."""
