@@ -13,7 +13,7 @@ from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
 from sb3_ar4e.curiosity.lifelong import EpisodicAndLifelong
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty, make_episodic_novelty
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
-from sb3_ar4e.curiosity.spaces import spaces_match
+from sb3_ar4e.curiosity.spaces import action_indices, spaces_match
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
 from sb3_ar4e.novelty_ablation import ActionMeanReward
 from sb3_ar4e.success_fade import SuccessFade
@@ -110,14 +110,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         if total_reward_clip is not None and not total_reward_clip > 0:
             raise ValueError(f"total_reward_clip must be positive or None, got {total_reward_clip}")
         n_actions = int(getattr(venv.action_space, "n", 0))
-        if paid_actions is not None:
-            paid_actions = tuple(paid_actions)
-            if not paid_actions or not all(
-                isinstance(a, int | np.integer) and 0 <= a < n_actions for a in paid_actions
-            ):
-                raise ValueError(
-                    f"paid_actions must be None or indices of the env's {n_actions} actions, got {paid_actions!r}"
-                )
+        paid_actions = action_indices("paid_actions", paid_actions, n_actions)
         if intrinsic_only and extrinsic_only:
             raise ValueError("intrinsic_only and extrinsic_only exclude each other: pick one reward or neither")
         if module_kwargs is not None and isinstance(module, CuriosityModule):

@@ -31,6 +31,7 @@ from torch import nn
 from sb3_ar4e.curiosity.diagnostics import MeansSincePop
 from sb3_ar4e.curiosity.landmarks import ReachabilityLandmarks
 from sb3_ar4e.curiosity.recent_frames import RecentFrames
+from sb3_ar4e.curiosity.spaces import action_indices
 from sb3_ar4e.networks import UniverseHead
 
 
@@ -143,10 +144,7 @@ class EpisodicReachability:
             )
         if revisit_share is not None and not revisit_share > 0:
             raise ValueError(f"revisit_share must be None or above 0, got {revisit_share}")
-        if moving_actions is not None:
-            moving_actions = tuple(moving_actions)
-            if not moving_actions or not all(isinstance(a, int | np.integer) and a >= 0 for a in moving_actions):
-                raise ValueError(f"moving_actions must be None or action indices (ints >= 0), got {moving_actions!r}")
+        moving_actions = action_indices("moving_actions", moving_actions)
         if moves_for not in self.MOVES_FOR:
             raise ValueError(f"moves_for must be one of {self.MOVES_FOR}, got {moves_for!r}")
         if pay not in self.PAYS:

@@ -3,6 +3,7 @@ observations becomes the float, channel-first tensor its networks take."""
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,6 +86,27 @@ def discrete_actions(action_space: spaces.Space) -> int:
     if not isinstance(action_space, spaces.Discrete) or action_space.start != 0:
         raise ValueError(f"Curiosity needs a Discrete(n) action space starting at 0; got {action_space!r}")
     return int(action_space.n)
+
+
+def action_indices(name: str, actions: Sequence[int] | None, n_actions: int | None = None) -> tuple[int, ...] | None:
+    """A parameter that names some of the env's actions, as a tuple; a ``ValueError`` naming it otherwise.
+
+    :param name: the parameter's name, for the error
+    :param actions: None, or a non-empty sequence of action indices
+    :param n_actions: the env's number of actions, when known (indices must then be below it)
+    :return: None, or the indices as a tuple of ints
+    """
+    if actions is None:
+        return None
+    indices = tuple(actions)
+    if not indices or not all(
+        isinstance(a, int | np.integer) and a >= 0 and (n_actions is None or a < n_actions) for a in indices
+    ):
+        expected = "action indices (ints >= 0)"
+        if n_actions is not None:
+            expected = f"indices of the env's {n_actions} actions (ints 0 to {n_actions - 1})"
+        raise ValueError(f"{name} must be None or {expected}, got {indices!r}")
+    return tuple(int(a) for a in indices)
 
 
 def spaces_match(a: spaces.Space, b: spaces.Space) -> bool:
