@@ -13,9 +13,10 @@ from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
 from sb3_ar4e.curiosity.lifelong import EpisodicAndLifelong
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty, make_episodic_novelty
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
-from sb3_ar4e.curiosity.spaces import action_indices, spaces_match
+from sb3_ar4e.curiosity.spaces import spaces_match
 from sb3_ar4e.curiosity.stream import IntrinsicRewardStream
 from sb3_ar4e.novelty_ablation import ActionMeanReward
+from sb3_ar4e.paid_transitions import PaidTransitions
 from sb3_ar4e.success_fade import SuccessFade
 from sb3_ar4e.transitions import TransitionRecorder, Transitions
 
@@ -81,9 +82,12 @@ class AR4ERewardWrapper(VecEnvWrapper):
         transitions earn it, r_i being 0 after any other: with ``[0]`` (MOVE_FORWARD in MyWayHome) a turn in
         place, which shows a new view but reaches no new place, pays nothing. The module still trains on every
         transition, and under ``normalize_reward="action"`` a paid action keeps its own running mean
+    :param min_frame_change: None (default), or the least mean absolute change per pixel from s_t to s_t+1 (grey
+        levels for uint8 frames) for a transition to earn r_i, so that a move into a wall, which leaves the frame
+        as it was, pays nothing (:class:`~sb3_ar4e.paid_transitions.PaidTransitions`)
     :param ablate_novelty: a control, not a remedy: pay each transition its action's running mean r_i instead of
-        its own (:class:`~sb3_ar4e.novelty_ablation.ActionMeanReward`), before the fade and ``paid_actions``, so the
-        actions are paid as much as with curiosity but a new place no more than a known one
+        its own (:class:`~sb3_ar4e.novelty_ablation.ActionMeanReward`), before the fade and the two tests above, so
+        the actions are paid as much as with curiosity but a new place no more than a known one
     """
 
     def __init__(
@@ -100,6 +104,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         total_reward_clip: float | None = None,
         success_fade: float | SuccessFade | None = None,
         paid_actions: Sequence[int] | None = None,
+        min_frame_change: float | None = None,
         ablate_novelty: bool = False,
     ) -> None:
         if not isinstance(venv, VecEnv):
@@ -110,7 +115,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         if total_reward_clip is not None and not total_reward_clip > 0:
             raise ValueError(f"total_reward_clip must be positive or None, got {total_reward_clip}")
         n_actions = int(getattr(venv.action_space, "n", 0))
-        paid_actions = action_indices("paid_actions", paid_actions, n_actions)
+        paid_transitions = PaidTransitions(n_actions, paid_actions, min_frame_change)
         if intrinsic_only and extrinsic_only:
             raise ValueError("intrinsic_only and extrinsic_only exclude each other: pick one reward or neither")
         if module_kwargs is not None and isinstance(module, CuriosityModule):
@@ -144,7 +149,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
             success_fade = SuccessFade(success_fade)
         self.success_fade = success_fade
         self.intrinsic_only, self.extrinsic_only = intrinsic_only, extrinsic_only
-        self.paid_actions = None if paid_actions is None else np.asarray(paid_actions, dtype=np.int64)
+        self.paid_transitions = paid_transitions
         self.novelty_ablation = ActionMeanReward(n_actions) if ablate_novelty else None
         self.record_transitions = record_transitions
         self.recorder = TransitionRecorder(max_recorded_steps)
@@ -225,8 +230,8 @@ class AR4ERewardWrapper(VecEnvWrapper):
             intrinsic = self.novelty_ablation(intrinsic, actions)
         if step.intrinsic_scale != 1.0:
             intrinsic = intrinsic * np.float32(step.intrinsic_scale)
-        if self.paid_actions is not None:
-            intrinsic = np.where(np.isin(actions, self.paid_actions), intrinsic, np.float32(0.0))
+        if not self.paid_transitions.pays_all:
+            intrinsic = self.paid_transitions(intrinsic, actions, step.observations, step.next_observations)
         self._reward_sums += (step.extrinsic.sum(), intrinsic.sum())
         self._reward_count += len(intrinsic)
         np.add.at(self._intrinsic_by_action, (0, actions), intrinsic)

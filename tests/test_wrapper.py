@@ -221,6 +221,21 @@ def test_paid_actions_pay_r_i_after_those_actions_only_and_the_module_still_sees
             AR4ERewardWrapper(scripted_venv, paid_actions=wrong)
 
 
+def test_min_frame_change_pays_r_i_only_where_s_t_to_s_t_plus_1_changed_that_much(make_venv):
+    """Every scripted transition, across episode ends too, raises the frame by 1 grey level."""
+    module = AR4EModule(spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3)
+    paid = AR4ERewardWrapper(make_venv(), module, min_frame_change=1.0)
+    unpaid = AR4ERewardWrapper(make_venv(), module, min_frame_change=1.01)
+    intrinsic = {}
+    for name, env in (("paid", paid), ("unpaid", unpaid)):
+        steps = run(env, 8)
+        assert any(dones.any() for *_, dones, _ in steps)
+        intrinsic[name] = np.concatenate([[info["intrinsic_reward"] for info in infos] for *_, infos in steps])
+    obs, actions, next_obs = paid.pop_transitions().batch()
+    np.testing.assert_allclose(intrinsic["paid"], module.intrinsic_reward(obs, actions, next_obs), rtol=1e-4)
+    assert (intrinsic["paid"] > 0).all() and (intrinsic["unpaid"] == 0).all()
+
+
 def test_ablate_novelty_pays_each_transition_its_actions_running_mean_of_the_modules_r_i(make_venv):
     module = AR4EModule(spaces.Box(0, 255, (1, 16, 16), np.uint8), spaces.Discrete(4), noop_action=3)
     plain = AR4ERewardWrapper(make_venv(), copy.deepcopy(module))
