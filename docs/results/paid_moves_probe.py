@@ -13,14 +13,14 @@ covered under ``--blocked-below`` map units (a free forward move covers about 19
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 import torch as th
+from reachability_probe import checkpoint_of  # this folder's: RUN[:STEP] to a checkpoint
 
 from sb3_ar4e.callback import find_reward_wrapper
 from sb3_ar4e.experiments.builders import make_curiosity_module, make_env, make_training_env
-from sb3_ar4e.experiments.checkpoints import checkpoint_name, load_checkpoint, resolve_checkpoint
+from sb3_ar4e.experiments.checkpoints import load_checkpoint
 from sb3_ar4e.experiments.coverage import DEFAULT_CELL_SIZE
 from sb3_ar4e.experiments.run_dir import read_run_config
 from sb3_ar4e.experiments.signals import sigterm_as_interrupt
@@ -30,9 +30,8 @@ CLASSES = ("blocked", "old ground", "new ground")
 
 def probe(spec: str, steps: int, blocked_below: float, recent: int, seed: int) -> dict[str, tuple[float, float]]:
     """Share of forward moves and their mean paid r_i per class, over ``steps`` steps of each of 8 envs."""
-    run, _, step = spec.partition(":")
-    folder = resolve_checkpoint(Path(run) / "checkpoints" / checkpoint_name(int(step)) if step else run)
-    config = read_run_config(Path(run))
+    run, folder = checkpoint_of(spec)
+    config = read_run_config(run)
     venv = make_env(config, None, 8, seed)
     try:
         module = make_curiosity_module(config, venv)
