@@ -84,7 +84,7 @@ class AR4ERewardWrapper(VecEnvWrapper):
         transition, and under ``normalize_reward="action"`` a paid action keeps its own running mean
     :param min_frame_change: None (default), or the least mean absolute change per pixel from s_t to s_t+1 (grey
         levels for uint8 frames) for a transition to earn r_i, so that a move into a wall, which leaves the frame
-        as it was, pays nothing (:class:`~sb3_ar4e.paid_transitions.PaidTransitions`)
+        nearly as it was, pays nothing (:class:`~sb3_ar4e.paid_transitions.PaidTransitions`)
     :param ablate_novelty: a control, not a remedy: pay each transition its action's running mean r_i instead of
         its own (:class:`~sb3_ar4e.novelty_ablation.ActionMeanReward`), before the fade and the two tests above, so
         the actions are paid as much as with curiosity but a new place no more than a known one
