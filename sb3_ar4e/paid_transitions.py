@@ -18,9 +18,9 @@ class PaidTransitions:
         ``[0]`` (MOVE_FORWARD in MyWayHome) a turn in place, which shows a new view but reaches no new place, pays 0
     :param min_frame_change: None (no test), or the least mean absolute change per pixel between s_t and s_t+1, in
         the observation's units (grey levels for uint8 frames), for a transition to earn r_i. A forward move into a
-        wall leaves the frame nearly as it was: a random agent's changed 1.1-1.7 grey levels at the median in
-        MyWayHome and the maze (three in four under 4.4), where a move that covered ground changed 10-21 and a
-        turn 8-17 (none under 2.9)
+        wall leaves the frame nearly as it was: a random agent's changed 0.9-1.5 grey levels at the median on the
+        maze and MyWayHome, a move that covered ground 5.7-21.6 and a turn 7.4-17.5, the least on very sparse,
+        whose start is dim. ``docs/results/frame_change.py`` measures a task's
     """
 
     def __init__(
