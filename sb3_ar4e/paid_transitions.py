@@ -55,7 +55,7 @@ class PaidTransitions:
             paid &= np.isin(actions, self.paid_actions)
         if self.min_frame_change is not None:
             paid &= frame_change(observations, next_observations) >= self.min_frame_change
-        return np.where(paid, intrinsic, np.float32(0.0)).astype(np.float32)
+        return np.where(paid, intrinsic, np.float32(0.0)).astype(np.float32, copy=False)
 
 
 def frame_change(observations: np.ndarray, next_observations: np.ndarray) -> np.ndarray:
