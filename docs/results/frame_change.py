@@ -22,6 +22,50 @@ from sb3_ar4e.paid_transitions import frame_change
 QUANTILES = (0.0, 0.05, 0.25, 0.5, 0.75, 0.95)
 
 
+KINDS = ("forward, blocked", "forward, covered ground", "turn", "no-op")
+
+
+def random_agent_transitions(
+    task: str, setting: str, env_kwargs: dict, steps: int, seed: int, blocked_below: float = 4.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Step a random agent in 4 fresh envs of a task and keep its transitions within episodes.
+
+    :param task: a TASKS name
+    :param setting: a SETTINGS name
+    :param env_kwargs: the task's env_kwargs
+    :param steps: steps of each env
+    :param seed: the envs' and the agent's seed
+    :param blocked_below: map units a blocked forward move stays under
+    :return: s_t, s_t+1 (uint8 frames) and each transition's index in KINDS
+    """
+    venv = make_env(TrainConfig(task=task, setting=setting, env_kwargs=env_kwargs), None, 4, seed)
+    frames, next_frames, kinds = [], [], []
+    try:
+        names = list(venv.get_attr("action_names", indices=[0])[0])
+        p = np.array([0.5 if n == "MOVE_FORWARD" else 0.2 if n.startswith("TURN") else 0.1 for n in names])
+        rng = np.random.default_rng(seed)
+        observations, positions = venv.reset(), np.full((venv.num_envs, 2), np.nan)
+        for _ in range(steps):
+            actions = rng.choice(len(names), size=venv.num_envs, p=p / p.sum())
+            next_observations, _, dones, infos = venv.step(actions)
+            for i, info in enumerate(infos):
+                position = np.asarray(info["position"], dtype=float)
+                if not dones[i] and np.isfinite(positions[i]).all():  # across a reset the frames are two episodes'
+                    name = names[actions[i]]
+                    if name == "MOVE_FORWARD":
+                        kind = 1 if np.linalg.norm(position - positions[i]) >= blocked_below else 0
+                    else:
+                        kind = 2 if name.startswith("TURN") else 3
+                    frames.append(observations[i])
+                    next_frames.append(next_observations[i])
+                    kinds.append(kind)
+                positions[i] = np.nan if dones[i] else position
+            observations = next_observations
+    finally:
+        venv.close()
+    return np.asarray(frames), np.asarray(next_frames), np.asarray(kinds)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", choices=TASKS, default="mywayhome")
@@ -33,36 +77,16 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
     env_kwargs = json.loads(args.env_kwargs.removeprefix("env_kwargs="))
-    venv = make_env(TrainConfig(task=args.task, setting=args.setting, env_kwargs=env_kwargs), None, 4, args.seed)
-    try:
-        names = list(venv.get_attr("action_names", indices=[0])[0])
-        p = [0.5 if n == "MOVE_FORWARD" else 0.2 if n.startswith("TURN") else 0.1 for n in names]
-        rng = np.random.default_rng(args.seed)
-        observations, positions = venv.reset(), np.full((venv.num_envs, 2), np.nan)
-        kinds: dict[str, list[float]] = {"forward, blocked": [], "forward, covered ground": [], "turn": [], "no-op": []}
-        for _ in range(args.steps):
-            actions = rng.choice(len(names), size=venv.num_envs, p=np.array(p) / sum(p))
-            next_observations, _, dones, infos = venv.step(actions)
-            changes = frame_change(observations, next_observations)
-            for i, info in enumerate(infos):
-                position = np.asarray(info["position"], dtype=float)
-                if not dones[i] and np.isfinite(positions[i]).all():  # across a reset the frames are two episodes'
-                    name = names[actions[i]]
-                    if name == "MOVE_FORWARD":
-                        moved = np.linalg.norm(position - positions[i]) >= args.blocked_below
-                        kind = "forward, covered ground" if moved else "forward, blocked"
-                    else:
-                        kind = "turn" if name.startswith("TURN") else "no-op"
-                    kinds[kind].append(changes[i])
-                positions[i] = np.nan if dones[i] else position
-            observations = next_observations
-    finally:
-        venv.close()
+    frames, next_frames, kinds = random_agent_transitions(
+        args.task, args.setting, env_kwargs, args.steps, args.seed, args.blocked_below
+    )
+    changes = frame_change(frames, next_frames)
     print("| step | n | " + " | ".join(f"q{q:g}" for q in QUANTILES) + f" | share under {args.threshold:g} |")
     print("|---" * (3 + len(QUANTILES)) + "|")
-    for kind, values in kinds.items():
-        quantiles = np.quantile(values, QUANTILES) if values else [np.nan] * len(QUANTILES)
-        under = np.mean(np.asarray(values) < args.threshold) if values else np.nan
+    for index, kind in enumerate(KINDS):
+        values = changes[kinds == index]
+        quantiles = np.quantile(values, QUANTILES) if len(values) else [np.nan] * len(QUANTILES)
+        under = np.mean(values < args.threshold) if len(values) else np.nan
         print(f"| {kind} | {len(values)} | " + " | ".join(f"{v:.2f}" for v in quantiles) + f" | {under:.3f} |")
 
 
