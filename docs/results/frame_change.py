@@ -27,7 +27,7 @@ KINDS = ("forward, blocked", "forward, covered ground", "turn", "no-op")
 
 def random_agent_transitions(
     task: str, setting: str, env_kwargs: dict, steps: int, seed: int, blocked_below: float = 4.0
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Step a random agent in 4 fresh envs of a task and keep its transitions within episodes.
 
     :param task: a TASKS name
@@ -36,10 +36,10 @@ def random_agent_transitions(
     :param steps: steps of each env
     :param seed: the envs' and the agent's seed
     :param blocked_below: map units a blocked forward move stays under
-    :return: s_t, s_t+1 (uint8 frames) and each transition's index in KINDS
+    :return: s_t, s_t+1 (uint8 frames), each transition's index in KINDS and the map units it moved
     """
     venv = make_env(TrainConfig(task=task, setting=setting, env_kwargs=env_kwargs), None, 4, seed)
-    frames, next_frames, kinds = [], [], []
+    frames, next_frames, kinds, distances = [], [], [], []
     try:
         names = list(venv.get_attr("action_names", indices=[0])[0])
         p = np.array([0.5 if n == "MOVE_FORWARD" else 0.2 if n.startswith("TURN") else 0.1 for n in names])
@@ -51,19 +51,20 @@ def random_agent_transitions(
             for i, info in enumerate(infos):
                 position = np.asarray(info["position"], dtype=float)
                 if not dones[i] and np.isfinite(positions[i]).all():  # across a reset the frames are two episodes'
-                    name = names[actions[i]]
+                    name, distance = names[actions[i]], float(np.linalg.norm(position - positions[i]))
                     if name == "MOVE_FORWARD":
-                        kind = 1 if np.linalg.norm(position - positions[i]) >= blocked_below else 0
+                        kind = 1 if distance >= blocked_below else 0
                     else:
                         kind = 2 if name.startswith("TURN") else 3
                     frames.append(observations[i])
                     next_frames.append(next_observations[i])
                     kinds.append(kind)
+                    distances.append(distance)
                 positions[i] = np.nan if dones[i] else position
             observations = next_observations
     finally:
         venv.close()
-    return np.asarray(frames), np.asarray(next_frames), np.asarray(kinds)
+    return np.asarray(frames), np.asarray(next_frames), np.asarray(kinds), np.asarray(distances)
 
 
 def main() -> None:
@@ -77,7 +78,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
     env_kwargs = json.loads(args.env_kwargs.removeprefix("env_kwargs="))
-    frames, next_frames, kinds = random_agent_transitions(
+    frames, next_frames, kinds, _ = random_agent_transitions(
         args.task, args.setting, env_kwargs, args.steps, args.seed, args.blocked_below
     )
     changes = frame_change(frames, next_frames)

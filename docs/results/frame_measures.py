@@ -63,11 +63,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     args = parser.parse_args()
     transitions = {name: random_agent_transitions(*task, args.steps, args.seed) for name, task in TASKS.items()}
-    kinds = {name: k for name, (_, _, k) in transitions.items()}
+    kinds = {name: k for name, (_, _, k, _) in transitions.items()}
     print("| measure | threshold | " + " | ".join(TASKS) + " |")
     print("|---" * (2 + len(TASKS)) + "|")
     for label, measure in MEASURES.items():
-        values = {name: measure(s, s1) for name, (s, s1, _) in transitions.items()}
+        values = {name: measure(s, s1) for name, (s, s1, _, _) in transitions.items()}
         rows = []
         if measure is frame_change:
             rows.append(("2.5, the screens'", zeroed(values, kinds, dict.fromkeys(TASKS, 2.5))))
@@ -84,6 +84,21 @@ def main() -> None:
         for threshold, shares in rows:
             cells = " | ".join(f"{b:.2f} · {m:.2f}" for b, m in shares.values())
             print(f"| {label} | {threshold} | {cells} |")
+    print(
+        "\nMoves over ground whose frame changed less than 2.5: map units moved and mean grey level, against all moves"
+    )
+    for name, (frames, next_frames, kind, moved) in transitions.items():
+        over_ground = kind == 1
+        lost = over_ground & (frame_change(frames, next_frames) < 2.5)
+        if lost.any():
+            grey = frames.reshape(len(frames), -1).mean(axis=1)
+            print(
+                f"{name}: {lost.sum()} of {over_ground.sum()}, median {np.median(moved[lost]):.1f} map units "
+                f"(all: {np.median(moved[over_ground]):.1f}), grey {grey[lost].mean():.0f} "
+                f"(all: {grey[over_ground].mean():.0f})"
+            )
+        else:
+            print(f"{name}: 0 of {over_ground.sum()}")
 
 
 if __name__ == "__main__":
