@@ -25,13 +25,22 @@ TASKS = {
 
 
 def relative_change(frames: np.ndarray, next_frames: np.ndarray) -> np.ndarray:
-    """The mean change per pixel over the two frames' mean brightness (a dim room changes less in grey levels)."""
+    """The mean change per pixel over the two frames' mean brightness (a dim room changes less in grey levels).
+
+    :param frames: s_t, shape (B, *frame_shape)
+    :param next_frames: s_t+1, same shape
+    """
     brightness = (frames.astype(np.float64) + next_frames).reshape(len(frames), -1).mean(axis=1) / 2
     return frame_change(frames, next_frames) / np.maximum(brightness, 1.0)
 
 
 def pixels_changed(frames: np.ndarray, next_frames: np.ndarray, by: float = 8.0) -> np.ndarray:
-    """The share of pixels that changed by more than ``by`` grey levels."""
+    """The share of pixels that changed by more than ``by`` grey levels.
+
+    :param frames: s_t, shape (B, *frame_shape)
+    :param next_frames: s_t+1, same shape
+    :param by: grey levels a pixel must change by to count
+    """
     change = np.abs(next_frames.astype(np.float32) - frames.astype(np.float32))
     return (change > by).reshape(len(frames), -1).mean(axis=1)
 
@@ -44,7 +53,12 @@ MEASURES: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
 
 
 def zeroed(values: dict[str, np.ndarray], kinds: dict[str, np.ndarray], thresholds: dict[str, float]) -> dict:
-    """Per task, the shares of blocked moves (kind 0) and of moves over ground (kind 1) under its threshold."""
+    """Per task, the shares of blocked moves (kind 0) and of moves over ground (kind 1) under its threshold.
+
+    :param values: per task, each transition's measured change
+    :param kinds: per task, each transition's index in ``frame_change.KINDS``
+    :param thresholds: per task, the threshold
+    """
     return {
         task: (np.mean(values[task][kinds[task] == 0] < t), np.mean(values[task][kinds[task] == 1] < t))
         for task, t in thresholds.items()
@@ -52,7 +66,14 @@ def zeroed(values: dict[str, np.ndarray], kinds: dict[str, np.ndarray], threshol
 
 
 def best(values: dict, kinds: dict, candidates: np.ndarray, per_task: Callable[[float], dict]) -> tuple[float, dict]:
-    """The candidate whose worst task has the largest gap between blocked moves zeroed and moves over ground zeroed."""
+    """The candidate whose worst task has the largest gap between blocked moves zeroed and moves over ground zeroed.
+
+    :param values: per task, each transition's measured change
+    :param kinds: per task, each transition's kind
+    :param candidates: the values of the threshold's parameter to try
+    :param per_task: a candidate to each task's threshold
+    :return: the best candidate and its :func:`zeroed` shares
+    """
     scored = [(c, zeroed(values, kinds, per_task(c))) for c in candidates]
     return max(scored, key=lambda item: min(b - m for b, m in item[1].values()))
 
