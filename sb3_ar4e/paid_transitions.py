@@ -20,7 +20,8 @@ class PaidTransitions:
         the observation's units (grey levels for uint8 frames), for a transition to earn r_i. A forward move into a
         wall leaves the frame nearly as it was: a random agent's changed 0.9-1.5 grey levels at the median on the
         maze and MyWayHome, a move that covered ground 5.7-21.6 and a turn 7.4-17.5, the least on very sparse,
-        whose start is dim. ``docs/results/frame_change.py`` measures a task's
+        whose start is dim. ``docs/results/frame_change.py`` measures a task's frame changes; a threshold
+        relative to them lost as many real moves there (``docs/results/frame_measures.py``)
     """
 
     def __init__(

@@ -7,7 +7,8 @@ included), *old ground* earlier.
     python docs/results/paid_moves_probe.py RUN[:STEP] [RUN[:STEP] ...] [--steps 4000]
 
 RUN:STEP names a checkpoint folder (step-000STEP); a bare RUN its latest. A forward move is *blocked* when it
-covered under ``--blocked-below`` map units (a free forward move covers 15-30 in MyWayHome and the maze).
+covered under ``--blocked-below`` map units (a free forward move on from another covers 15-30 in MyWayHome and
+the maze; a random agent's, often from a standstill, 7.7-9.7 at the median, ``frame_measures.py``).
 """
 
 from __future__ import annotations
