@@ -1,5 +1,6 @@
 """Checkpoints of a run: policy and its optimizer, curiosity module and its optimizer, step count, log file
-positions and RNG states, written to a temporary folder that is renamed into place, with a ``latest`` pointer.
+positions and RNG states, written to a temporary folder that is renamed into place, with a ``latest`` pointer
+(the folders' names and which is the latest: :mod:`~sb3_ar4e.experiments.checkpoint_folders`).
 
 A checkpoint folder holds ``model.zip`` (SB3's ``save``: policy weights and optimizer, step count),
 ``curiosity.pt`` (the module's ``save``: weights, Adam state, reward statistics), ``novelty.pt`` (the state of
@@ -16,7 +17,7 @@ import os
 import random
 import shutil
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,23 @@ from sb3_ar4e.curiosity.lifelong import EpisodicAndLifelong
 from sb3_ar4e.curiosity.novelty import EpisodicNovelty
 from sb3_ar4e.curiosity.reachability import EpisodicReachability
 from sb3_ar4e.experiments.builders import algorithm_class
+from sb3_ar4e.experiments.checkpoint_folders import (
+    ABLATION_FILE,
+    FADE_FILE,
+    LATEST_FILE,
+    MODEL_FILE,
+    MODULE_FILE,
+    NOVELTY_FILE,
+    RNG_FILE,
+    SELF_IMITATION_FILE,
+    STATE_FILE,
+    CheckpointState,
+    checkpoint_name,
+    discard_checkpoints_after,
+    latest_checkpoint,
+    read_checkpoint_state,
+    resolve_checkpoint,
+)
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.episodes import EpisodeLogCallback
 from sb3_ar4e.experiments.run_dir import RunDirError, RunPaths
@@ -41,30 +59,36 @@ from sb3_ar4e.novelty_ablation import ActionMeanReward
 from sb3_ar4e.success_fade import SuccessFade
 from sb3_ar4e.wrapper import AR4ERewardWrapper
 
-MODEL_FILE, MODULE_FILE, RNG_FILE, STATE_FILE = "model.zip", "curiosity.pt", "rng.pt", "state.json"
-NOVELTY_FILE, FADE_FILE, SELF_IMITATION_FILE = "novelty.pt", "success_fade.pt", "self_imitation.npz"
-ABLATION_FILE = "novelty_ablation.pt"
+# the folder names and helpers stay importable from here, where the code that reads and writes checkpoints is
+__all__ = [
+    "ABLATION_FILE",
+    "FADE_FILE",
+    "LATEST_FILE",
+    "MODEL_FILE",
+    "MODULE_FILE",
+    "NOVELTY_FILE",
+    "RNG_FILE",
+    "SELF_IMITATION_FILE",
+    "STATE_FILE",
+    "WRAPPER_STATE_FILES",
+    "CheckpointState",
+    "RunCheckpointCallback",
+    "checkpoint_name",
+    "discard_checkpoints_after",
+    "latest_checkpoint",
+    "load_checkpoint",
+    "novelty_with_state",
+    "read_checkpoint_state",
+    "resolve_checkpoint",
+    "rng_state",
+    "save_checkpoint",
+    "set_rng_state",
+    "wrapper_state_parts",
+    "write_run_checkpoint",
+]
+
 #: The curiosity wrapper's attributes that keep a run's state, when set, and the checkpoint file of each.
 WRAPPER_STATE_FILES = {"success_fade": FADE_FILE, "novelty_ablation": ABLATION_FILE}
-LATEST_FILE = "latest"
-
-
-@dataclass
-class CheckpointState:
-    """What a checkpoint records besides the networks.
-
-    :param num_timesteps: the agent's env steps
-    :param episodes_bytes: size of the per-episode CSV when it was written
-    :param positions_bytes: size of the positions CSV when it was written
-    :param elapsed_s: wall seconds of training so far
-    :param config: the run's config (as a dict)
-    """
-
-    num_timesteps: int
-    episodes_bytes: int = 0
-    positions_bytes: int = 0
-    elapsed_s: float = 0.0
-    config: dict[str, Any] | None = None
 
 
 def rng_state() -> dict[str, Any]:
@@ -157,52 +181,6 @@ def _reward_wrapper(env: VecEnv | None) -> AR4ERewardWrapper | None:
         return None
 
 
-def read_checkpoint_state(directory: str | os.PathLike) -> CheckpointState:
-    """:param directory: a checkpoint folder
-    :raises RunDirError: if it is not a complete checkpoint"""
-    try:
-        return CheckpointState(**json.loads((Path(directory) / STATE_FILE).read_text()))
-    except (OSError, ValueError, TypeError) as error:
-        raise RunDirError(f"{directory} is not a complete checkpoint: {error}") from error
-
-
-def checkpoint_name(num_timesteps: int) -> str:
-    """:param num_timesteps: the step count
-    :return: the folder name of a run's checkpoint at that step"""
-    return f"step-{num_timesteps:010d}"
-
-
-def latest_checkpoint(run_dir: str | os.PathLike) -> Path | None:
-    """The newest complete checkpoint of a run: the ``latest`` pointer, else the highest complete step.
-
-    :param run_dir: the run directory
-    :return: the checkpoint folder, or None when the run has none
-    """
-    folder = RunPaths.of(run_dir).checkpoints
-    pointer = folder / LATEST_FILE
-    if pointer.is_file():
-        target = folder / pointer.read_text().strip()
-        if (target / STATE_FILE).is_file():
-            return target
-    complete = sorted(p for p in folder.glob("step-*") if (p / STATE_FILE).is_file())
-    return complete[-1] if complete else None
-
-
-def resolve_checkpoint(path: str | os.PathLike) -> Path:
-    """A checkpoint folder from a run directory (its latest) or a checkpoint folder.
-
-    :param path: either
-    :raises RunDirError: naming ``path`` when it holds no complete checkpoint
-    """
-    path = Path(path)
-    if (path / STATE_FILE).is_file():
-        return path
-    found = latest_checkpoint(path)
-    if found is None:
-        raise RunDirError(f"{path} holds no complete checkpoint (neither a run directory with one nor a checkpoint)")
-    return found
-
-
 def write_run_checkpoint(
     run_dir: str | os.PathLike,
     model: BaseAlgorithm,
@@ -233,22 +211,6 @@ def write_run_checkpoint(
         if older != directory:
             (older / SELF_IMITATION_FILE).unlink(missing_ok=True)
     return directory
-
-
-def discard_checkpoints_after(run_dir: str | os.PathLike, num_timesteps: int) -> list[Path]:
-    """Delete the checkpoints of steps after ``num_timesteps`` and unfinished temporary folders: a run
-    resumed from an older checkpoint replays those steps, and its logs are cut back to that checkpoint.
-
-    :param run_dir: the run directory
-    :param num_timesteps: the step resumed from
-    :return: the folders deleted
-    """
-    folder = RunPaths.of(run_dir).checkpoints
-    doomed = [p for p in folder.glob(".tmp-step-*")]
-    doomed += [p for p in folder.glob("step-*") if p.name > checkpoint_name(num_timesteps)]
-    for path in doomed:
-        shutil.rmtree(path, ignore_errors=True)
-    return doomed
 
 
 def load_checkpoint(

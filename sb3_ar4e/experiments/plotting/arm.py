@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 from sb3_ar4e.curiosity import AR4EModule, CuriosityModule
 from sb3_ar4e.envs import DEFAULT_ACTIONS
-from sb3_ar4e.experiments.checkpoints import MODULE_FILE, read_checkpoint_state, resolve_checkpoint
+from sb3_ar4e.experiments.checkpoint_folders import MODULE_FILE, read_checkpoint_state, resolve_checkpoint
 from sb3_ar4e.experiments.run_dir import RunDirError, read_run_config
 
 #: The paper's names of MyWayHome's actions (Fig. 3 (a)-(d)).

@@ -14,7 +14,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from sb3_ar4e.experiments.checkpoints import STATE_FILE, checkpoint_name, read_checkpoint_state
+from sb3_ar4e.experiments.checkpoint_folders import STATE_FILE, checkpoint_name, read_checkpoint_state
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.run_dir import RunPaths, write_run_config
 

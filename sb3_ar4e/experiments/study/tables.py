@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from sb3_ar4e.envs import SETTINGS
-from sb3_ar4e.experiments.checkpoints import latest_checkpoint, read_checkpoint_state
+from sb3_ar4e.experiments.checkpoint_folders import latest_checkpoint, read_checkpoint_state
 from sb3_ar4e.experiments.episodes import read_episodes
 from sb3_ar4e.experiments.plotting.curves import rolling_mean
 from sb3_ar4e.experiments.run_dir import RunPaths, read_run_config

@@ -12,7 +12,7 @@ from typing import Any
 
 from ray import tune
 
-from sb3_ar4e.experiments.checkpoints import read_checkpoint_state
+from sb3_ar4e.experiments.checkpoint_folders import read_checkpoint_state
 from sb3_ar4e.experiments.config import TrainConfig
 from sb3_ar4e.experiments.reporting import TrainingReport
 from sb3_ar4e.experiments.study.bundle import pack_bundle, unpack_bundle
