@@ -12,10 +12,11 @@ predicts what follows. Reads ``summary.json`` (50k windows) and ``episodes.csv``
 from __future__ import annotations
 
 import argparse
-import csv
 import glob
 import json
 from pathlib import Path
+
+from sb3_ar4e.experiments.episodes import read_episodes
 
 LEFT, RIGHT = "rollout/action_share/TURN_LEFT", "rollout/action_share/TURN_RIGHT"
 
@@ -32,18 +33,17 @@ def turn_bias_rows(pattern: str, at: int, after: int) -> list[tuple[str, float, 
     rows = []
     for run in sorted(Path(p) for p in glob.glob(pattern)):
         summary = json.loads((run / "summary.json").read_text())
-        with open(run / "episodes.csv", newline="") as file:
-            episodes = list(csv.DictReader(file))
-        if summary.get("window_steps") != 50_000 or not episodes or int(episodes[-1]["step"]) < at + after:
+        episodes = read_episodes(run / "episodes.csv")
+        if summary.get("window_steps") != 50_000 or not len(episodes["step"]) or episodes["step"][-1] < at + after:
             continue
-        finds = [int(e["step"]) for e in episodes if float(e["success"]) > 0]
+        finds = [int(step) for step in episodes["step"][episodes["success"] > 0]]
         window = [w for w in summary["windows"] if w["until_step"] == at and w.get(LEFT) is not None]
         if any(step <= at for step in finds) or not window:
             continue
         later = [step for step in finds if step <= at + after]
         bias, turns = window[0][LEFT] - window[0][RIGHT], window[0][LEFT] + window[0][RIGHT]
         rows.append((run.name, bias, turns, len(later), later[0] if later else None))
-    return sorted(rows, key=lambda row: abs(row[1]))
+    return rows
 
 
 def main() -> None:
