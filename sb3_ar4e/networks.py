@@ -8,6 +8,8 @@ padding 1, so a 42x42 frame goes 42 -> 21 -> 11 -> 6 -> 3 and flattens to 32 x 3
 
 from __future__ import annotations
 
+from typing import TypeVar
+
 import gymnasium as gym
 import torch as th
 import torch.nn.functional as F
@@ -31,6 +33,22 @@ def conv_output_size(size: int, n_layers: int, stride: int = 2) -> int:
     for _ in range(n_layers):
         size = (size + 2 - 3) // stride + 1
     return size
+
+
+ModuleT = TypeVar("ModuleT", bound=nn.Module)
+
+
+def to_channels_last(module: ModuleT) -> ModuleT:
+    """Store a module's conv weights channels-last (NHWC), in place, so that oneDNN runs its convs channels-last:
+    on CPU a forward and backward pass of the universe head then takes about 0.75x the time, and training
+    AR4E under ``train``'s default about 0.84x (``benchmarks/conv_layout.py``). Outputs, their flattened
+    (C, H, W) order and saved states are as before. Call it after any initialisation that views the weights as
+    matrices (SB3's orthogonal init cannot take channels-last weights).
+
+    :param module: the module; its parameters stay the same objects, so an optimiser built on them is kept
+    :return: the module
+    """
+    return module.to(memory_format=th.channels_last)
 
 
 def _conv(in_channels: int, out_channels: int, stride: int = 2) -> nn.Sequential:

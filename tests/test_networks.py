@@ -1,5 +1,6 @@
-"""Table I's networks: layer shapes, sizes derived from the image, the ARM gathered per code."""
+"""Table I's networks: layer shapes, sizes derived from the image, the ARM gathered per code, channels-last weights."""
 
+import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
@@ -12,6 +13,7 @@ from sb3_ar4e.networks import (
     conv_output_size,
     count_parameters,
     inverse_model,
+    to_channels_last,
 )
 
 
@@ -101,3 +103,56 @@ def test_split_conv3_computes_table_one_head_on_the_concatenation(channels, heig
     for (name, param), reference_param in zip(net.named_parameters(), reference.parameters(), strict=True):
         th.testing.assert_close(param.grad, reference_param.grad, msg=name)
     assert net.action_projections().shape == (4, 40, *net.state_projection(net.trunk(images)).shape[2:])
+
+
+def _conv_weights(module: th.nn.Module) -> list[th.Tensor]:
+    return [p for p in module.parameters() if p.dim() == 4]
+
+
+def test_channels_last_keeps_outputs_gradients_and_parameters():
+    th.manual_seed(0)
+    plain = StateTransitionNetwork(1, 42, 42, n_codes=4)
+    converted = StateTransitionNetwork(1, 42, 42, n_codes=4)
+    converted.load_state_dict(plain.state_dict())
+    parameters = list(converted.parameters())
+    optimizer = th.optim.Adam(converted.parameters())
+    assert to_channels_last(converted) is converted
+    assert all(a is b for a, b in zip(parameters, converted.parameters(), strict=True))  # the optimiser's own
+    wide = [w for w in _conv_weights(converted) if w.shape[1] > 1]  # one input channel has a single layout
+    assert wide and all(w.is_contiguous(memory_format=th.channels_last) and not w.is_contiguous() for w in wide)
+    images, codes = th.rand(5, 1, 42, 42), th.tensor([0, 1, 2, 3, 1])
+    outputs = [net.predict(net.trunk(images), net.arm(codes)) for net in (plain, converted)]
+    th.testing.assert_close(outputs[1], outputs[0], rtol=1e-5, atol=1e-6)
+    for output in outputs:
+        output.square().sum().backward()
+    for a, b in zip(_conv_weights(plain), _conv_weights(converted), strict=True):
+        th.testing.assert_close(b.grad, a.grad, rtol=1e-4, atol=1e-5)
+    optimizer.step()  # the optimiser steps the converted weights
+    assert not th.equal(_conv_weights(converted)[1], _conv_weights(plain)[1])
+
+
+def _built_networks() -> dict[str, th.nn.Module]:
+    from sb3_ar4e import AR4EModule, ICMModule, RecurrentA2C
+    from sb3_ar4e.curiosity.lifelong import RandomNetworkDistillation
+    from sb3_ar4e.curiosity.reachability import EpisodicReachability
+
+    observations, actions = spaces.Box(0, 255, (1, 42, 42), np.uint8), spaces.Discrete(4)
+    frames = np.random.default_rng(0).integers(0, 256, (2, 1, 42, 42), dtype=np.uint8)
+    reachability, rnd = EpisodicReachability(), RandomNetworkDistillation()
+    reachability.codes(None, frames)
+    rnd.modulator(frames)
+    policy = RecurrentA2C.policy_aliases["CnnLstmPolicy"](observations, actions, lambda _: 1e-4)
+    return {
+        "AR4E": AR4EModule(observations, actions),
+        "ICM": ICMModule(observations, actions),
+        "reachability": reachability.network,
+        "RND predictor": rnd.predictor,
+        "CnnLstmPolicy": policy,
+    }
+
+
+def test_every_network_the_library_trains_keeps_channels_last_conv_weights():
+    for name, network in _built_networks().items():
+        wide = [w for w in _conv_weights(network) if w.shape[1] > 1]
+        assert wide, name
+        assert all(w.is_contiguous(memory_format=th.channels_last) for w in wide), name

@@ -21,7 +21,7 @@ from sb3_ar4e.curiosity.loss import CuriosityLoss, feature_spread
 from sb3_ar4e.curiosity.normalization import IntrinsicRewardNormalizer, RunningMean, normalization_mode
 from sb3_ar4e.curiosity.persistence import SavedCuriosityState
 from sb3_ar4e.curiosity.spaces import ImageLayout, discrete_actions
-from sb3_ar4e.networks import count_parameters
+from sb3_ar4e.networks import count_parameters, to_channels_last
 
 FEATURE_REDUCTIONS = ("sum", "mean")
 #: Where features are L2-normalised: nowhere, in the losses and the reward, or in the reward only.
@@ -125,7 +125,7 @@ class CuriosityModule(SavedCuriosityState, nn.Module, ABC):
         self._weights_version += 1
 
     def _setup_optimizer(self) -> None:
-        self.to(self.device)
+        to_channels_last(self.to(self.device))
         self.optimizer = th.optim.Adam(self.parameters(), lr=self.learning_rate)
 
     @property

@@ -19,7 +19,7 @@ from torch import nn
 
 from sb3_ar4e.curiosity.diagnostics import MeansSincePop
 from sb3_ar4e.curiosity.normalization import window_weight
-from sb3_ar4e.networks import UniverseHead
+from sb3_ar4e.networks import UniverseHead, to_channels_last
 
 
 class RandomNetworkDistillation:
@@ -78,11 +78,12 @@ class RandomNetworkDistillation:
         with th.inference_mode(False), th.random.fork_rng():
             th.manual_seed(self.seed)
             head = UniverseHead(channels, height, width)
-            self.target = nn.Sequential(head, nn.Linear(head.output_dim, self.feature_dim)).requires_grad_(False)
+            target = nn.Sequential(head, nn.Linear(head.output_dim, self.feature_dim)).requires_grad_(False)
             head = UniverseHead(channels, height, width)
-            self.predictor = nn.Sequential(
+            predictor = nn.Sequential(
                 head, nn.Linear(head.output_dim, 256), nn.ReLU(), nn.Linear(256, self.feature_dim)
             )
+            self.target, self.predictor = to_channels_last(target), to_channels_last(predictor)
         self.optimizer = th.optim.Adam(self.predictor.parameters(), lr=self.learning_rate)
         self.frame_shape = tuple(frame_shape)
 

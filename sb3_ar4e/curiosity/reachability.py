@@ -32,7 +32,7 @@ from sb3_ar4e.curiosity.diagnostics import MeansSincePop
 from sb3_ar4e.curiosity.landmarks import ReachabilityLandmarks
 from sb3_ar4e.curiosity.recent_frames import RecentFrames
 from sb3_ar4e.curiosity.spaces import action_indices
-from sb3_ar4e.networks import UniverseHead
+from sb3_ar4e.networks import UniverseHead, to_channels_last
 
 
 class ReachabilityNetwork(nn.Module):
@@ -199,7 +199,7 @@ class EpisodicReachability:
         # built outside the reward stream's inference mode, whose tensors autograd cannot train
         with th.inference_mode(False), th.random.fork_rng():
             th.manual_seed(self.seed)
-            self.network = ReachabilityNetwork(channels, height, width)
+            self.network = to_channels_last(ReachabilityNetwork(channels, height, width))
         self.optimizer = th.optim.Adam(self.network.parameters(), lr=self.learning_rate)
         self.frame_shape = tuple(frame_shape)
 

@@ -25,7 +25,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, Flatten
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from sb3_ar4e.networks import UniverseHeadExtractor
+from sb3_ar4e.networks import UniverseHeadExtractor, to_channels_last
 from sb3_ar4e.recurrent_a2c.sequences import lstm_sequences
 
 NetArch = Sequence[int] | dict[str, list[int]] | None
@@ -111,6 +111,7 @@ class SharedLstmActorCriticPolicy(RecurrentActorCriticPolicy):
             enable_critic_lstm=False,
             lstm_kwargs=lstm_kwargs,
         )
+        to_channels_last(self)  # after SB3's orthogonal init, which cannot take channels-last weights
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
