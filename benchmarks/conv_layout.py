@@ -28,16 +28,18 @@ from pathlib import Path
 import torch as th
 from torch import nn
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-try:
-    import sb3_ar4e  # noqa: F401
-except ImportError:  # run from a checkout without `pip install -e .`
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# the checkout's own package first, even where another copy is installed: the layouts compared are its code's
+sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).resolve().parent)]
 
 from algo_throughput import measure  # noqa: E402
 
-from sb3_ar4e import AR4ECallback  # noqa: E402
-from sb3_ar4e.experiments.builders import make_curiosity_module, make_env, make_model, make_training_env  # noqa: E402
+from sb3_ar4e.experiments.builders import (  # noqa: E402
+    make_curiosity_callback,
+    make_curiosity_module,
+    make_env,
+    make_model,
+    make_training_env,
+)
 from sb3_ar4e.experiments.config import TrainConfig  # noqa: E402
 from sb3_ar4e.networks import UniverseHead  # noqa: E402
 
@@ -109,14 +111,7 @@ def main() -> None:
                 module = make_curiosity_module(config, venv)
                 env = make_training_env(config, venv, module)
                 model = make_model(config, env, module)
-                callback = None
-                if module is not None:
-                    callback = AR4ECallback(
-                        config.curiosity_epochs,
-                        config.curiosity_batch_size,
-                        seed=args.seed,
-                        train_in_background=config.trains_curiosity_in_background,
-                    )
+                callback = make_curiosity_callback(config, module)
                 copies[layout] = (model, callback, env)
                 measure(model, 5, callback)  # warm-up: builds the episodic factor's networks
                 networks = [model.policy, *([module] if module is not None else []), *novelty_networks(env)]

@@ -41,9 +41,9 @@ ModuleT = TypeVar("ModuleT", bound=nn.Module)
 def to_channels_last(module: ModuleT) -> ModuleT:
     """Store a module's conv weights channels-last (NHWC), in place, so that oneDNN runs its convs channels-last:
     on CPU a forward and backward pass of the universe head then takes 0.67-0.82x the time; training AR4E under
-    ``train``'s default ran 1.09x the steps/s on an idle 2-core machine, level with two other runs beside it
-    (``benchmarks/conv_layout.py``). Outputs, their flattened (C, H, W) order and saved states are as before.
-    Call it after any initialisation that views the weights as matrices (SB3's orthogonal init cannot).
+    ``train``'s default ran 1.07x the steps/s on an idle 2-core machine (``benchmarks/conv_layout.py``).
+    Outputs, their flattened (C, H, W) order and saved states are as before. Call it after any initialisation
+    that views the weights as matrices (SB3's orthogonal init cannot).
 
     :param module: the module; its parameters stay the same objects, so an optimiser built on them is kept
     :return: the module

@@ -10,6 +10,7 @@ from stable_baselines3 import A2C, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
 
+from sb3_ar4e.callback import AR4ECallback
 from sb3_ar4e.curiosity import CuriosityModule, build_curiosity_module
 from sb3_ar4e.curiosity.novelty import make_episodic_novelty
 from sb3_ar4e.envs import make_maze_vec_env, make_my_way_home_vec_env
@@ -117,6 +118,22 @@ def make_curiosity_module(config: TrainConfig, venv: VecEnv) -> CuriosityModule 
         margin=config.margin,
         losses=config.losses,
         **common,
+    )
+
+
+def make_curiosity_callback(config: TrainConfig, module: CuriosityModule | None) -> AR4ECallback | None:
+    """The callback that trains a run's curiosity module at each rollout end; None without a module.
+
+    :param config: the run's config (resolved)
+    :param module: the run's module, from :func:`make_curiosity_module`
+    """
+    if module is None:
+        return None
+    return AR4ECallback(
+        config.curiosity_epochs,
+        config.curiosity_batch_size,
+        seed=config.seed,
+        train_in_background=config.trains_curiosity_in_background,
     )
 
 

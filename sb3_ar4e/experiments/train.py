@@ -20,7 +20,13 @@ from stable_baselines3.common.save_util import load_from_zip_file
 from sb3_ar4e.callback import AR4ECallback
 from sb3_ar4e.curiosity import CuriosityModule
 from sb3_ar4e.envs import EngineError
-from sb3_ar4e.experiments.builders import make_curiosity_module, make_env, make_model, make_training_env
+from sb3_ar4e.experiments.builders import (
+    make_curiosity_callback,
+    make_curiosity_module,
+    make_env,
+    make_model,
+    make_training_env,
+)
 from sb3_ar4e.experiments.checkpoints import (
     MODEL_FILE,
     MODULE_FILE,
@@ -217,14 +223,7 @@ def train(
             config.stats_window,
             state.elapsed_s if state else 0,
         )
-        curiosity = None
-        if module is not None:
-            curiosity = AR4ECallback(
-                config.curiosity_epochs,
-                config.curiosity_batch_size,
-                seed=config.seed,
-                train_in_background=config.trains_curiosity_in_background,
-            )
+        curiosity = make_curiosity_callback(config, module)
         save = functools.partial(
             _write_checkpoint, curiosity, paths.root, model, module, episode_log, config, config.keep_checkpoints
         )
