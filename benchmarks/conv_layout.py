@@ -41,7 +41,7 @@ from sb3_ar4e.experiments.builders import (  # noqa: E402
     make_training_env,
 )
 from sb3_ar4e.experiments.config import TrainConfig  # noqa: E402
-from sb3_ar4e.networks import UniverseHead  # noqa: E402
+from sb3_ar4e.networks import UniverseHead, to_channels_last  # noqa: E402
 
 LAYOUTS = ("channels_last", "contiguous")
 
@@ -65,7 +65,7 @@ def head_pass_ratio(batch_sizes: list[int], passes: int) -> dict[int, tuple[floa
     :param passes: timed passes per layout and batch size
     :return: batch size -> (channels-last ms, contiguous ms)
     """
-    channels_last = UniverseHead(1, 42, 42).to(memory_format=th.channels_last)
+    channels_last = to_channels_last(UniverseHead(1, 42, 42))
     contiguous = UniverseHead(1, 42, 42)
     contiguous.load_state_dict(channels_last.state_dict())
     times: dict[int, tuple[float, float]] = {}

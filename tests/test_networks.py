@@ -5,6 +5,9 @@ import pytest
 import torch as th
 from gymnasium import spaces
 
+from sb3_ar4e import AR4EModule, ICMModule, RecurrentA2C
+from sb3_ar4e.curiosity.lifelong import RandomNetworkDistillation
+from sb3_ar4e.curiosity.reachability import EpisodicReachability
 from sb3_ar4e.networks import (
     ActionRepresentationModule,
     StateTransitionNetwork,
@@ -132,10 +135,6 @@ def test_channels_last_keeps_outputs_gradients_and_parameters():
 
 
 def _built_networks() -> dict[str, th.nn.Module]:
-    from sb3_ar4e import AR4EModule, ICMModule, RecurrentA2C
-    from sb3_ar4e.curiosity.lifelong import RandomNetworkDistillation
-    from sb3_ar4e.curiosity.reachability import EpisodicReachability
-
     observations, actions = spaces.Box(0, 255, (1, 42, 42), np.uint8), spaces.Discrete(4)
     frames = np.random.default_rng(0).integers(0, 256, (2, 1, 42, 42), dtype=np.uint8)
     reachability, rnd = EpisodicReachability(), RandomNetworkDistillation()
