@@ -44,13 +44,11 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
-try:
-    from sb3_ar4e import RecurrentA2C, UniverseHeadExtractor
-    from sb3_ar4e.envs import SETTINGS, make_my_way_home_vec_env
-except ImportError:  # run from a checkout without `pip install -e .`
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from sb3_ar4e import RecurrentA2C, UniverseHeadExtractor
-    from sb3_ar4e.envs import SETTINGS, make_my_way_home_vec_env
+# the checkout beside this script first: an installed copy of sb3_ar4e may be another version
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from sb3_ar4e import RecurrentA2C, UniverseHeadExtractor  # noqa: E402
+from sb3_ar4e.envs import SETTINGS, make_my_way_home_vec_env  # noqa: E402
 
 OURS = "RecurrentA2C"
 #: the targets of issue 4: RecurrentA2C's rate over each baseline's

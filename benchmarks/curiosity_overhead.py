@@ -31,11 +31,8 @@ import numpy as np
 import torch as th
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-try:
-    import sb3_ar4e  # noqa: F401
-except ImportError:  # run from a checkout without `pip install -e .`
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+# the checkout beside this script first: an installed copy of sb3_ar4e may be another version
+sys.path[:0] = [str(Path(__file__).resolve().parents[1]), str(Path(__file__).resolve().parent)]
 
 from algo_throughput import measure as training_rate  # noqa: E402
 

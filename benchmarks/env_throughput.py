@@ -22,13 +22,11 @@ from pathlib import Path
 import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
-try:
-    from sb3_ar4e import ThreadedVecEnv
-    from sb3_ar4e.envs import SETTINGS, make_my_way_home_vec_env
-except ImportError:  # run from a checkout without `pip install -e .`
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from sb3_ar4e import ThreadedVecEnv
-    from sb3_ar4e.envs import SETTINGS, make_my_way_home_vec_env
+# the checkout beside this script first: an installed copy of sb3_ar4e may be another version
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from sb3_ar4e import ThreadedVecEnv  # noqa: E402
+from sb3_ar4e.envs import SETTINGS, make_my_way_home_vec_env  # noqa: E402
 
 VEC_ENV_CLASSES: dict[str, type[DummyVecEnv] | type[SubprocVecEnv]] = {
     "DummyVecEnv": DummyVecEnv,
