@@ -1,17 +1,29 @@
 """The one-sided exact rank test the results page uses to compare two arms' steps to a target (fewer is better):
 the share of all ways to split the pooled runs into groups of these sizes whose first group's rank sum is at most
 the observed one. A run that never reached the target is written ``never``: it ranks after every run that did, and
-a first-arm ``never`` after a second-arm one too (the least favourable reading for the first arm).
+a first-arm ``never`` after a second-arm one too (the least favourable reading for the first arm). A value can also
+be a run directory (a kept copy under docs/results/remedies/ or a live run): its first step, in thousands, at which
+the last 200 episodes' success reached ``--threshold``, or ``never``.
 
     python docs/results/rank_test.py --first 121 187 204 208 --second 197 217 271 383 never
+    python docs/results/rank_test.py --first docs/results/remedies/ar4e-sparse-search-s* \
+        --second docs/results/remedies/none-sparse-search-s*
 """
 
 from __future__ import annotations
 
 import argparse
 import itertools
+from pathlib import Path
+
+import numpy as np
+
+from sb3_ar4e.experiments.episodes import read_episodes
+from sb3_ar4e.experiments.plotting.curves import rolling_mean
 
 NEVER = "never"
+#: episodes in the trailing success ratio the page's "25% at 382k" counts
+EPISODES = 200
 
 
 def ranks(first: list[float], second: list[float]) -> list[float]:
@@ -43,17 +55,49 @@ def p_value(first: list[float], second: list[float]) -> tuple[int, int]:
     return sum(1 for split in splits if sum(split) <= observed + 1e-9), len(splits)
 
 
-def steps(values: list[str]) -> list[float]:
-    """:param values: step counts or ``never``"""
-    return [float("inf") if value == NEVER else float(value) for value in values]
+def first_step_at(run: str | Path, threshold: float = 0.25, episodes: int = EPISODES) -> float | None:
+    """:param run: a run directory with an episodes.csv
+    :param threshold: the success ratio to reach
+    :param episodes: how many of the last episodes the ratio is over (it counts only once that many have ended)
+    :return: the env step of the first episode end at which the ratio reached ``threshold``, or None if it never did
+    """
+    logged = read_episodes(Path(run) / "episodes.csv")
+    ratios = rolling_mean(logged["success"], episodes)[episodes - 1 :]
+    hits = np.flatnonzero(ratios >= threshold)
+    return float(logged["step"][episodes - 1 + hits[0]]) if len(hits) else None
+
+
+def steps(values: list[str], threshold: float = 0.25) -> list[float]:
+    """:param values: step counts (in thousands), ``never``, or run directories
+    :param threshold: a run directory's success ratio to reach
+    :return: the steps in thousands, ``inf`` for never"""
+    out = []
+    for value in values:
+        if value == NEVER:
+            out.append(float("inf"))
+        elif Path(value, "episodes.csv").is_file():
+            step = first_step_at(value, threshold)
+            out.append(float("inf") if step is None else step / 1000)
+        else:
+            try:
+                out.append(float(value))
+            except ValueError:
+                raise SystemExit(f"{value!r}: expected a step count in thousands, 'never' or a run directory") from None
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--first", nargs="+", required=True, help="the arm tested for fewer steps; 'never' allowed")
     parser.add_argument("--second", nargs="+", required=True, help="the arm it is compared with")
+    parser.add_argument("--threshold", type=float, default=0.25, help="success ratio a run directory must reach")
     args = parser.parse_args()
-    count, splits = p_value(steps(args.first), steps(args.second))
+    first, second = steps(args.first, args.threshold), steps(args.second, args.threshold)
+    for name, values, given in (("first", first, args.first), ("second", second, args.second)):
+        if any(Path(value, "episodes.csv").is_file() for value in given):
+            read = [NEVER if value == float("inf") else f"{value:.0f}" for value in values]
+            print(f"{name}: {' '.join(read)}")
+    count, splits = p_value(first, second)
     print(f"one-sided p = {count}/{splits} = {count / splits:.3f}")
 
 

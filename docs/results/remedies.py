@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from rank_test import first_step_at  # docs/results/rank_test.py, beside this script
 
 from sb3_ar4e.experiments import read_run_config
 from sb3_ar4e.experiments.episodes import read_episodes
@@ -133,8 +134,8 @@ def milestones(
         for step in at:
             before = np.flatnonzero(steps <= step)
             cells.append(f"{100 * ratios[before[-1]]:.1f}%" if len(before) and steps[-1] + gap >= step else "")
-        hits = np.flatnonzero(ratios[199:] >= threshold)
-        reached = f"{round(steps[199 + hits[0]] / 1000)}k" if len(hits) else f"not by {round(steps[-1] / 1000)}k"
+        first = first_step_at(run, threshold)
+        reached = f"{round(first / 1000)}k" if first is not None else f"not by {round(steps[-1] / 1000)}k"
         lines.append(
             f"| {run.name} | {int(early.sum())} of {len(early)} | {' | '.join(cells)} | {reached} | "
             f"{round(steps[-1] / 1000)}k |"
