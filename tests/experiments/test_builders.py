@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+import torch as th
 
 from sb3_ar4e import AR4EModule, ICMModule
 from sb3_ar4e.callback import find_reward_wrapper
@@ -24,6 +25,22 @@ def test_the_modules_reward_fields_come_from_the_config(method, module_class):
     assert module.center_reward and module.reward_center is not None
     assert (module.eta, module.normalize_reward) == (0.02, "action")
     assert (module.feature_norm_coef, module.feature_norm_level) == (1.0, 20.0)
+
+
+@pytest.mark.parametrize("method", ["ar4e", "icm"])
+def test_the_modules_initial_weights_follow_the_runs_seed_and_leave_torchs_generator_alone(method):
+    venv = make_env(TrainConfig(method=method, n_envs=1, device="cpu"))
+    try:
+        before = th.random.get_rng_state()
+        first, again, other = (
+            make_curiosity_module(TrainConfig(method=method, n_envs=1, device="cpu", seed=seed), venv).state_dict()
+            for seed in (3, 3, 4)
+        )
+        assert th.equal(th.random.get_rng_state(), before)
+    finally:
+        venv.close()
+    assert all(th.equal(first[name], again[name]) for name in first)
+    assert not all(th.equal(first[name], other[name]) for name in first)
 
 
 def test_the_episodic_factors_settings_and_order_reach_the_wrapper():

@@ -227,6 +227,18 @@ def test_sigterm_checkpoints_and_closes_the_engines(tmp_path):
     assert not any(is_running(pid) for pid in engines)
 
 
+def test_a_curious_run_repeats_episode_for_episode_from_its_seed(tmp_path):
+    # the module's initial weights come from the run's seed too, not from whatever torch drew before
+    def episodes(name: str, seed: int) -> list[str]:
+        run = train(tiny_config(tmp_path / name, seed=seed, total_timesteps=240), progress="none")
+        assert read_run_config(run).trains_curiosity_in_background
+        return [",".join(row.split(",")[:-1]) for row in (run / "episodes.csv").read_text().splitlines()]  # no time_s
+
+    first, again, other = episodes("first", 5), episodes("again", 5), episodes("other", 6)
+    assert len(first) > 5 and first == again
+    assert first != other
+
+
 def test_method_none_has_no_wrapper_and_a_report_can_stop_the_run(tmp_path):
     reports: list[TrainingReport] = []
 
