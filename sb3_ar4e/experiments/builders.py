@@ -107,19 +107,22 @@ def make_curiosity_module(config: TrainConfig, venv: VecEnv) -> CuriosityModule 
         **({"feature_reduction": config.feature_reduction} if config.feature_reduction else {}),
         **config.curiosity_kwargs,
     }
-    if config.method == "ar4e":
-        common = {
-            "noop_action": venv.get_attr("noop_action", indices=[0])[0],
-            "gamma": config.triplet_gamma,
-            "margin": config.margin,
-            "losses": config.losses,
-            **common,
-        }
     # the run's seed sets the module's initial weights (SB3 seeds torch only later, when the model is built),
     # without moving the global generator the rest of the run draws from
     with th.random.fork_rng(devices=[]):
         th.manual_seed(config.seed)
-        return build_curiosity_module(config.method, venv.observation_space, venv.action_space, **common)
+        if config.method == "icm":
+            return build_curiosity_module("icm", venv.observation_space, venv.action_space, **common)
+        return build_curiosity_module(
+            "ar4e",
+            venv.observation_space,
+            venv.action_space,
+            noop_action=venv.get_attr("noop_action", indices=[0])[0],
+            gamma=config.triplet_gamma,
+            margin=config.margin,
+            losses=config.losses,
+            **common,
+        )
 
 
 def make_curiosity_callback(config: TrainConfig, module: CuriosityModule | None) -> AR4ECallback | None:
