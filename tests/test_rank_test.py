@@ -53,6 +53,6 @@ def test_a_run_directory_counts_its_first_step_at_the_threshold_over_a_full_200_
     assert rank_test.steps([str(reached), str(missed), "382", "never"]) == [21.0, float("inf"), 382.0, float("inf")]
 
 
-def test_a_value_that_is_no_count_and_no_run_is_refused_by_name(tmp_path):
+def test_a_value_that_is_no_count_and_no_run_is_refused_by_name():
     with pytest.raises(SystemExit, match="'no-such-run': expected a step count in thousands"):
         rank_test.steps(["no-such-run"])

@@ -55,16 +55,26 @@ def p_value(first: list[float], second: list[float]) -> tuple[int, int]:
     return sum(1 for split in splits if sum(split) <= observed + 1e-9), len(splits)
 
 
-def first_step_at(run: str | Path, threshold: float = 0.25, episodes: int = EPISODES) -> float | None:
-    """:param run: a run directory with an episodes.csv
+def first_step_reaching(
+    steps: np.ndarray, success: np.ndarray, threshold: float = 0.25, episodes: int = EPISODES
+) -> float | None:
+    """:param steps: the env step of each episode end
+    :param success: each episode's success (0 or 1)
     :param threshold: the success ratio to reach
     :param episodes: how many of the last episodes the ratio is over (it counts only once that many have ended)
     :return: the env step of the first episode end at which the ratio reached ``threshold``, or None if it never did
     """
+    hits = np.flatnonzero(rolling_mean(success, episodes)[episodes - 1 :] >= threshold)
+    return float(steps[episodes - 1 + hits[0]]) if len(hits) else None
+
+
+def first_step_at(run: str | Path, threshold: float = 0.25) -> float | None:
+    """:param run: a run directory with an episodes.csv
+    :param threshold: the success ratio of the last 200 episodes to reach
+    :return: :func:`first_step_reaching` of the run's episodes
+    """
     logged = read_episodes(Path(run) / "episodes.csv")
-    ratios = rolling_mean(logged["success"], episodes)[episodes - 1 :]
-    hits = np.flatnonzero(ratios >= threshold)
-    return float(logged["step"][episodes - 1 + hits[0]]) if len(hits) else None
+    return first_step_reaching(logged["step"], logged["success"], threshold)
 
 
 def steps(values: list[str], threshold: float = 0.25) -> list[float]:

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
-from rank_test import first_step_at  # docs/results/rank_test.py, beside this script
+from rank_test import first_step_reaching  # docs/results/rank_test.py, beside this script
 
 from sb3_ar4e.experiments import read_run_config
 from sb3_ar4e.experiments.episodes import read_episodes
@@ -134,7 +134,7 @@ def milestones(
         for step in at:
             before = np.flatnonzero(steps <= step)
             cells.append(f"{100 * ratios[before[-1]]:.1f}%" if len(before) and steps[-1] + gap >= step else "")
-        first = first_step_at(run, threshold)
+        first = first_step_reaching(steps, success, threshold)
         reached = f"{round(first / 1000)}k" if first is not None else f"not by {round(steps[-1] / 1000)}k"
         lines.append(
             f"| {run.name} | {int(early.sum())} of {len(early)} | {' | '.join(cells)} | {reached} | "
